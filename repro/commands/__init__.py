@@ -1,0 +1,1 @@
+"""Subcommands of ``repro``; one module per command."""

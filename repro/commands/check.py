@@ -1,0 +1,70 @@
+"""Run the theorem checks and their negative controls; print a table or JSON.
+
+Exits non-zero if any check fails or any negative control is not caught.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+
+from tqdm import tqdm
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("labels", nargs="*", metavar="LABEL", help="labels (or label/part) to run; default: all")
+    p.add_argument("--space", action="append", dest="spaces", metavar="SPACE", help="only these spaces (repeatable)")
+    p.add_argument("--json", action="store_true", help="print a JSON list of records")
+    p.add_argument("--out", metavar="FILE", help="also write the JSON report to FILE (atomically)")
+    p.add_argument("--profile", choices=["ci", "thorough"], default=None, help="hypothesis profile (default: ci)")
+    p.add_argument("--slow", action="store_true", help="include checks marked slow")
+    p.add_argument("--list", action="store_true", help="list the registered checks and exit")
+
+
+def _fmt(x) -> str:
+    if x is None:
+        return "-"
+    if isinstance(x, (list, tuple)):
+        return "[" + ", ".join(_fmt(v) for v in x) + "]"
+    if isinstance(x, float):
+        return f"{x:.3g}"
+    return str(x)
+
+
+def main(args: argparse.Namespace) -> int:
+    from theorems import profiles
+
+    profiles.load(args.profile)
+    from theorems.registry import run_check, select
+
+    pairs = select(args.labels or None, args.spaces, include_slow=args.slow)
+    if args.list:
+        for c, sp in pairs:
+            print(f"{c.key:45s} {sp:11s} {c.title}")
+        return 0
+    records = []
+    for c, sp in tqdm(pairs, desc="checks", unit="check", disable=args.json or not sys.stderr.isatty()):
+        records.append(run_check(c, sp))
+    data = [r.to_json() for r in records]
+    if args.out:
+        from repro.io import write_json_atomic
+
+        write_json_atomic(args.out, data)
+    if args.json:
+        print(json.dumps(data, indent=1))
+    else:
+        head = f"{'label':34s} {'space':11s} {'measured':>10s} {'bound':>18s} {'margin':>10s}  pass  control caught"
+        print(head)
+        print("-" * len(head))
+        for r in records:
+            print(f"{r.label + '/' + r.part:34s} {r.space:11s} {_fmt(r.measured):>10s} {_fmt(r.bound):>18s} "
+                  f"{_fmt(r.margin):>10s}  {'yes ' if r.passed else 'NO  '}  {r.negative_control['name'][:40]:40s} "
+                  f"{'yes' if r.negative_control['caught'] else 'NO'}")
+            if r.error:
+                print(f"    error: {r.error}")
+            if r.negative_control.get("error"):
+                print(f"    control error: {r.negative_control['error']}")
+        bad = sum(not (r.passed and r.negative_control["caught"]) for r in records)
+        print(f"\n{len(records)} checks, {len(records) - bad} passed with their control caught, {bad} not.")
+    return 0 if all(r.passed and r.negative_control["caught"] for r in records) else 1

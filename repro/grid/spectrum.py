@@ -1,0 +1,63 @@
+"""The low spectrum of A_a^b as the symmetric generalized eigenproblem L psi = lam (W/a) psi.
+
+A phi = lam phi with phi = psi / a; eigenvectors are returned normalized in L^2_a.
+Small and moderate grids use shift-invert Lanczos (ARPACK); large ones LOBPCG with a
+smoothed-aggregation AMG preconditioner (pyamg), never a dense solve.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.sparse as sps
+import scipy.sparse.linalg as spla
+
+from ..errors import ReproInputError, require_choice
+from .operator import GeneratorA
+
+
+@dataclass(frozen=True)
+class Spectrum:
+    """Lowest eigenvalues (ascending) and L^2_a-orthonormal eigenvectors of A_a^b."""
+
+    values: np.ndarray
+    vectors: np.ndarray
+
+    @property
+    def gap(self) -> float:
+        """lambda_1, the smallest nonzero eigenvalue (for a connected graph)."""
+        return float(self.values[1])
+
+
+def low_spectrum(op: GeneratorA, k: int = 8, method: str = "auto", tol: float = 1e-10) -> Spectrum:
+    """The ``k`` smallest eigenpairs of A_a^b (k < number of nodes)."""
+    require_choice("eigen method", method, ("auto", "dense", "shift-invert", "lobpcg"))
+    n = op.graph.n
+    if not 1 <= k < n:
+        raise ReproInputError(f"k must satisfy 1 <= k < {n} (the number of nodes); got {k}")
+    L, m = op.pencil()
+    if method == "auto":
+        method = "dense" if n <= 1500 else ("shift-invert" if n <= 120_000 else "lobpcg")
+    s = 1.0 / np.sqrt(m)  # symmetric form S = M^{-1/2} L M^{-1/2}
+    S = (sps.diags(s) @ L @ sps.diags(s)).tocsr()
+    if method == "dense":
+        vals, vecs = np.linalg.eigh(S.toarray())
+        vals, vecs = vals[:k], vecs[:, :k]
+    elif method == "shift-invert":
+        sigma = -1e-3 * float(np.median(S.diagonal()))
+        vals, vecs = spla.eigsh(S, k=k, sigma=sigma, which="LM", tol=tol)
+    else:
+        import pyamg
+
+        ml = pyamg.smoothed_aggregation_solver(S + sps.identity(n) * 1e-8 * float(S.diagonal().mean()))
+        rng = np.random.default_rng(0)
+        X = rng.standard_normal((n, k + 4))
+        X[:, 0] = np.sqrt(m) / np.linalg.norm(np.sqrt(m))
+        vals, vecs = spla.lobpcg(S, X, M=ml.aspreconditioner(), largest=False, tol=tol, maxiter=2000)
+        vals, vecs = vals[:k], vecs[:, :k]
+    order = np.argsort(vals)
+    vals, vecs = vals[order], vecs[:, order]
+    phi = (vecs * s[:, None]) / op.a[:, None]  # psi = M^{-1/2} v, phi = psi / a
+    norms = np.sqrt(np.einsum("i,ik,ik->k", op.graph.w * op.a, phi, phi))
+    return Spectrum(np.maximum(vals, 0.0) if np.all(vals > -1e-9 * abs(vals).max(initial=1.0)) else vals, phi / norms)

@@ -1,0 +1,119 @@
+"""Time stepping for y_t = -A y that keeps the exact discrete properties.
+
+* ``exp_step`` applies T(t) = exp(-t A) by uniformization (Jensen's method):
+  exp(-tA) = sum_k Poisson(k; q t) P^k with P = I - A/q >= 0 entrywise for q >= max A_ii.
+  Every term is nonnegative, so positivity is exact (not merely to rounding), mass is kept to
+  rounding (1^T W P = 1^T W), and the Poisson tail is truncated below ``tol``.
+  ``method="expm_multiply"`` uses scipy's truncated Taylor scheme instead.
+* ``ImplicitEuler`` solves (I + dt A) y^{n+1} = y^n.  With z = a y this is the SPD system
+  (W/a + dt L) z = W y^n, solved by preconditioned CG (Jacobi or smoothed-aggregation AMG):
+  no dense or LU route, so it scales to 10^6 nodes.  I + dt A is an M-matrix, hence positive;
+  mass is kept to the solver's tolerance (rtol 1e-13 by default).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from math import lgamma, log, sqrt
+
+import numpy as np
+import scipy.sparse as sps
+import scipy.sparse.linalg as spla
+
+from ..errors import ReproInputError, as_float_array, require_choice, require_positive_scalar
+from .kernels import CSRMatVec
+from .operator import GeneratorA
+
+#: largest q*t handled in one uniformization block (keeps Poisson weights well inside float range)
+_BLOCK = 400.0
+
+
+def _poisson_weights(lam: float, tol: float) -> np.ndarray:
+    """Poisson(lam) probabilities for k = 0..K, with the tail beyond K below ``tol``."""
+    kmax = int(lam + 10.0 * sqrt(lam + 1.0) + 30)
+    k = np.arange(kmax + 1)
+    logp = -lam + k * log(lam) - np.array([lgamma(i + 1.0) for i in k])
+    with np.errstate(under="ignore"):
+        p = np.exp(logp)
+    tail = 1.0 - np.cumsum(p)
+    cut = int(np.searchsorted(-tail, -tol)) if np.any(tail < tol) else kmax
+    return p[: cut + 1]
+
+
+def exp_step(op: GeneratorA, y: np.ndarray, t: float, method: str = "uniformization", tol: float = 1e-16) -> np.ndarray:
+    """T(t) y = exp(-t A_a^b) y for t >= 0."""
+    require_choice("exponential method", method, ("uniformization", "expm_multiply"))
+    y = as_float_array("y", y, (op.graph.n,))
+    t = float(t)
+    if not np.isfinite(t) or t < 0:
+        raise ReproInputError(f"time must be finite and >= 0; got {t}")
+    if t == 0.0:
+        return y.copy()
+    A = op.matrix
+    if method == "expm_multiply":
+        with np.errstate(under="ignore"):
+            return spla.expm_multiply(-t * A, y)
+    q = op.rate * (1.0 + 1e-12)
+    if q == 0.0:
+        return y.copy()
+    P = (sps.identity(op.graph.n, format="csr") - A / q).tocsr()
+    P.data[P.data < 0] = 0.0  # remove -0.0 / rounding on structurally nonnegative entries
+    matvec = CSRMatVec(P)
+    nblocks = max(1, int(np.ceil(q * t / _BLOCK)))
+    weights = _poisson_weights(q * t / nblocks, tol / nblocks)
+    out = y.copy()
+    term, nxt = np.empty_like(y), np.empty_like(y)
+    for _ in range(nblocks):
+        term[:] = out
+        out *= weights[0]
+        for wk in weights[1:]:
+            matvec(term, nxt)
+            term, nxt = nxt, term
+            out += wk * term
+    return out
+
+
+@dataclass
+class ImplicitEuler:
+    """Backward Euler for y_t = -A y: (W/a + dt L) (a y^{n+1}) = W y^n, by preconditioned CG."""
+
+    op: GeneratorA
+    dt: float
+    solver: str = "cg"
+    rtol: float = 1e-13
+    maxiter: int = 10_000
+    iterations: list[int] = field(default_factory=list)
+
+    def __post_init__(self) -> None:
+        self.dt = require_positive_scalar("dt", self.dt)
+        require_choice("linear solver", self.solver, ("cg", "amg"))
+        L, m = self.op.pencil()
+        self._M = (sps.diags(m) + self.dt * L).tocsr()
+        if self.solver == "amg":
+            import pyamg
+
+            self._prec = pyamg.smoothed_aggregation_solver(self._M, symmetry="symmetric").aspreconditioner()
+        else:
+            self._prec = sps.diags(1.0 / self._M.diagonal())
+
+    def step(self, y: np.ndarray) -> np.ndarray:
+        rhs = self.op.graph.w * y
+        z0 = y * self.op.a
+        count = [0]
+
+        def cb(_):
+            count[0] += 1
+
+        z, info = spla.cg(self._M, rhs, x0=z0, rtol=self.rtol, atol=0.0, maxiter=self.maxiter, M=self._prec, callback=cb)
+        if info != 0:
+            raise RuntimeError(f"CG did not reach rtol={self.rtol} in {self.maxiter} iterations (info={info})")
+        self.iterations.append(count[0])
+        return z / self.op.a
+
+    def advance(self, y: np.ndarray, t: float) -> np.ndarray:
+        nsteps = int(round(t / self.dt))
+        if nsteps < 0 or abs(nsteps * self.dt - t) > 1e-9 * max(1.0, t):
+            raise ReproInputError(f"t = {t} is not a whole number of steps dt = {self.dt}")
+        for _ in range(nsteps):
+            y = self.step(y)
+        return y

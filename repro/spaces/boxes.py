@@ -1,0 +1,180 @@
+"""The two box spaces of Section III: the Euclidean box (Laplacian) and the Heisenberg box.
+
+* ``EuclideanBox``: coordinate fields X_i = d/dx_i, A = -Laplacian, zero flux (Neumann).
+* ``HeisenbergBox``: the Brockett fields of eq. (brock), X1 = d1 - x2 d3, X2 = d2 + x1 d3,
+  on a box with zero flux.  They are left-invariant for the group law
+  (x.y)_3 = x3 + y3 + x1 y2 - x2 y1, and [X1, X2] = 2 d3.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from functools import cached_property
+
+import numpy as np
+import sympy as sp
+
+from ..errors import ReproInputError, as_float_array
+from ..lie import bracket, divergence, numeric_rank
+from .base import HypothesisStatus, Space
+
+
+@dataclass(frozen=True)
+class CoordinateBox(Space):
+    """An axis-aligned box [lo, hi] in R^n with symbolic control fields."""
+
+    lo: tuple[float, ...] = (0.0, 0.0, 0.0)
+    hi: tuple[float, ...] = (1.0, 1.0, 1.0)
+
+    def __post_init__(self) -> None:
+        lo = as_float_array("box lower corner", self.lo)
+        hi = as_float_array("box upper corner", self.hi)
+        if lo.shape != hi.shape or lo.ndim != 1:
+            raise ReproInputError(f"box corners must be 1-d of equal length; got {lo.shape} and {hi.shape}")
+        if np.any(hi <= lo):
+            raise ReproInputError(f"box must have hi > lo in every coordinate; got lo={tuple(lo)}, hi={tuple(hi)}")
+        object.__setattr__(self, "lo", tuple(float(v) for v in lo))
+        object.__setattr__(self, "hi", tuple(float(v) for v in hi))
+
+    @property
+    def ambient_dim(self) -> int:
+        return len(self.lo)
+
+    @property
+    def dim(self) -> int:
+        return len(self.lo)
+
+    @property
+    def lengths(self) -> np.ndarray:
+        return np.asarray(self.hi) - np.asarray(self.lo)
+
+    @property
+    def volume(self) -> float:
+        return float(np.prod(self.lengths))
+
+    @cached_property
+    def coords(self) -> tuple[sp.Symbol, ...]:
+        return sp.symbols(f"x1:{self.ambient_dim + 1}", real=True)
+
+    def symbolic_fields(self) -> list[sp.Matrix]:
+        raise NotImplementedError
+
+    @property
+    def m(self) -> int:
+        return len(self.symbolic_fields())
+
+    def symbolic_bracket(self, i: int = 0, j: int = 1) -> sp.Matrix:
+        X = self.symbolic_fields()
+        return bracket(X[i], X[j], self.coords)
+
+    def field_divergences(self) -> list[sp.Expr]:
+        """div X_i for Lebesgue measure; all zero means every X_i is skew-adjoint."""
+        return [divergence(X, self.coords) for X in self.symbolic_fields()]
+
+    def bracket_rank(self, x: np.ndarray) -> np.ndarray:
+        return numeric_rank(self.symbolic_fields(), self.coords, np.atleast_2d(x), depth=1)
+
+    def sample_uniform(self, rng: np.random.Generator, n: int) -> np.ndarray:
+        return np.asarray(self.lo) + rng.random((n, self.ambient_dim)) * self.lengths
+
+    def contains(self, x: np.ndarray) -> np.ndarray:
+        x = np.atleast_2d(x)
+        return np.all((x >= np.asarray(self.lo)) & (x <= np.asarray(self.hi)), axis=1)
+
+    def conormal(self, x: np.ndarray, normal: np.ndarray) -> np.ndarray:
+        """D n with D = sum_i X_i X_i^T: the direction of zero-flux (conormal) reflection."""
+        F = self.fields(np.atleast_2d(x))  # (m, n, d)
+        proj = np.einsum("mnd,d->mn", F, normal)
+        return np.einsum("mn,mnd->nd", proj, F)
+
+
+@dataclass(frozen=True)
+class EuclideanBox(CoordinateBox):
+    """Box with the coordinate fields d/dx_i: the holonomic baseline, Assumption 2 case 1."""
+
+    name: str = field(init=False, default="euclidean")
+
+    def symbolic_fields(self) -> list[sp.Matrix]:
+        n = self.ambient_dim
+        return [sp.Matrix([1 if k == i else 0 for k in range(n)]) for i in range(n)]
+
+    @property
+    def m(self) -> int:
+        return self.ambient_dim
+
+    def fields(self, x: np.ndarray) -> np.ndarray:
+        x = np.atleast_2d(x)
+        eye = np.eye(self.ambient_dim)
+        return np.broadcast_to(eye[:, None, :], (self.m, len(x), self.ambient_dim)).copy()
+
+    def flow(self, x: np.ndarray, c: np.ndarray) -> np.ndarray:
+        return np.atleast_2d(x) + np.atleast_2d(c)
+
+    def hypotheses(self) -> tuple[HypothesisStatus, ...]:
+        return (
+            HypothesisStatus("asmp1(1)", "holds", "a box is convex, hence an epsilon-delta (uniform) domain for the Euclidean metric"),
+            HypothesisStatus("asmp1(2)", "violated", "a box has a boundary"),
+            HypothesisStatus("asmp1(3)", "violated", "span V = TM holds, but the box boundary is only Lipschitz (corners), not C^1"),
+            HypothesisStatus("asmp2(1)", "holds", "bounded, convex (chain condition); -A is the Laplacian. The corners are not C^{1,1}: the paper's C^{1,1} requirement is met only after rounding the corners"),
+            HypothesisStatus("asmp2(2)", "violated", "a box has a boundary"),
+            HypothesisStatus("chow", "holds", "the coordinate fields span TM at every point"),
+        )
+
+
+@dataclass(frozen=True)
+class HeisenbergBox(CoordinateBox):
+    """The Brockett integrator (eq. brock) on a box with zero flux."""
+
+    name: str = field(init=False, default="heisenberg")
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        if self.ambient_dim != 3:
+            raise ReproInputError(f"the Heisenberg box is 3-dimensional; got corners of length {self.ambient_dim}")
+
+    def symbolic_fields(self) -> list[sp.Matrix]:
+        x1, x2, _ = self.coords
+        return [sp.Matrix([1, 0, -x2]), sp.Matrix([0, 1, x1])]
+
+    @property
+    def m(self) -> int:
+        return 2
+
+    def fields(self, x: np.ndarray) -> np.ndarray:
+        x = np.atleast_2d(x)
+        n = len(x)
+        F = np.zeros((2, n, 3))
+        F[0, :, 0] = 1.0
+        F[0, :, 2] = -x[:, 1]
+        F[1, :, 1] = 1.0
+        F[1, :, 2] = x[:, 0]
+        return F
+
+    def flow(self, x: np.ndarray, c: np.ndarray) -> np.ndarray:
+        """Exact flow of c1 X1 + c2 X2: x3 += x1 c2 - x2 c1 with the old x1, x2."""
+        x = np.atleast_2d(x)
+        c = np.atleast_2d(c)
+        out = x.copy()
+        out[:, 0] += c[:, 0]
+        out[:, 1] += c[:, 1]
+        out[:, 2] += x[:, 0] * c[:, 1] - x[:, 1] * c[:, 0]
+        return out
+
+    @staticmethod
+    def group_product(x: np.ndarray, y: np.ndarray) -> np.ndarray:
+        """(x.y) = (x1+y1, x2+y2, x3+y3 + x1 y2 - x2 y1); the fields are left-invariant for it."""
+        x = np.atleast_2d(x)
+        y = np.atleast_2d(y)
+        out = x + y
+        out[:, 2] += x[:, 0] * y[:, 1] - x[:, 1] * y[:, 0]
+        return out
+
+    def hypotheses(self) -> tuple[HypothesisStatus, ...]:
+        return (
+            HypothesisStatus("asmp1(1)", "not checkable", "whether a box is epsilon-delta for the Carnot-Caratheodory metric is not established here (characteristic points on the x3-faces)"),
+            HypothesisStatus("asmp1(2)", "violated", "a box has a boundary"),
+            HypothesisStatus("asmp1(3)", "violated", "span{X1, X2} has rank 2 < 3 = dim M at every point"),
+            HypothesisStatus("asmp2(1)", "violated", "-A is the sub-Laplacian X1^2 + X2^2, not the Laplacian"),
+            HypothesisStatus("asmp2(2)", "violated", "a box is not a compact manifold without boundary"),
+            HypothesisStatus("chow", "holds", "[X1, X2] = 2 d3, so X1, X2, [X1, X2] span R^3 at every point"),
+        )

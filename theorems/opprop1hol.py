@@ -1,0 +1,111 @@
+"""Lemma opprop1hol: A_a^b is self-adjoint in L^2_a with a purely discrete spectrum in
+[0, inf); -A_a^b generates a positive contraction semigroup."""
+
+from __future__ import annotations
+
+import numpy as np
+import scipy.linalg as sla
+import scipy.sparse.linalg as spla
+from hypothesis import strategies as st
+
+from repro.grid.operator import assemble
+
+from .cases import BOXES, Case
+from .controls import negative_couplings, one_sided_mean
+from .registry import Outcome, register
+from .strategies import coefficients, densities, explore
+
+H = ("a, b in L^inf with a, b >= c > 0", "asmp1")
+LABEL = "opprop1hol"
+TITLE = "A_a^b is self-adjoint, with discrete spectrum in [0, inf); -A_a^b generates a positive contraction semigroup"
+
+
+def trajectory(A, y, rate: float, decades: int = 3):
+    """T(t) y at t = 10^k / rate, k = 0..decades, by scipy's expm_multiply."""
+    out, t_prev, y_t = [], 0.0, y
+    with np.errstate(under="ignore"):
+        for k in range(decades + 1):
+            t = 10.0**k / rate
+            y_t = spla.expm_multiply(-(t - t_prev) * A, y_t)
+            out.append(y_t)
+            t_prev = t
+    return np.array(out)
+
+
+def _op(case: Case, pa, pb):
+    g = case.graph
+    return assemble(g, pa.realize(g), pb.realize(g))
+
+
+@register(LABEL, "self-adjoint", title=TITLE, hypotheses=H, spaces=BOXES, sense="<=",
+          statement="<A u, v>_a = <u, A v>_a for all u, v: the discrete operator is symmetric in the weighted inner product.",
+          quantity="max |<Au,v>_a - <u,Av>_a| / (||Au||_a ||v||_a + ||u||_a ||Av||_a)",
+          control="one-sided edge coefficient b_ij = b_i instead of a symmetric mean")
+def self_adjoint(case: Case, control: bool) -> Outcome:
+    g = case.graph
+
+    def measure(x):
+        pa, pb, seed = x
+        op = _op(case, pa, pb)
+        A = one_sided_mean(op) if control else op.matrix
+        rng = np.random.default_rng(seed)
+        u, v = rng.standard_normal((2, g.n))
+        Au, Av = A @ u, A @ v
+        gap = abs(op.inner(Au, v) - op.inner(u, Av))
+        return gap / (op.norm(Au) * op.norm(v) + op.norm(u) * op.norm(Av))
+
+    ex = explore(st.tuples(coefficients(), coefficients(), st.integers(0, 2**32 - 1)), measure, examples=10)
+    return Outcome(ex.worst, 1e-12, {"worst_example": repr(ex.example), "examples": len(ex.values)})
+
+
+@register(LABEL, "spectrum", title=TITLE, hypotheses=H, spaces=BOXES, sense="<=",
+          statement="The spectrum of A_a^b is real and nonnegative (full dense spectrum on the check grid).",
+          quantity="max(max |Im lam|, -min Re lam) / max |lam|",
+          control="negative two-step couplings (gamma = 0.5): a non-Metzler 'higher-order' stencil")
+def spectrum(case: Case, control: bool) -> Outcome:
+    def measure(x):
+        pa, pb = x
+        op = _op(case, pa, pb)
+        A = negative_couplings(op, 0.5).matrix if control else op.matrix
+        lam = sla.eigvals(A.toarray())
+        scale = np.abs(lam).max()
+        return max(np.abs(lam.imag).max(), -lam.real.min(), 0.0) / scale
+
+    ex = explore(st.tuples(coefficients(), coefficients()), measure, examples=4)
+    return Outcome(ex.worst, 1e-10, {"worst_example": repr(ex.example)})
+
+
+@register(LABEL, "positive", title=TITLE, hypotheses=H, spaces=BOXES, sense=">=",
+          statement="y0 >= 0 implies T(t) y0 >= 0 (computed with scipy's expm_multiply, which does not build positivity in).",
+          quantity="min_t min_i (T(t) y0)_i / max y0",
+          control="negative two-step couplings (gamma = 0.1)")
+def positive(case: Case, control: bool) -> Outcome:
+    g = case.graph
+
+    def measure(x):
+        pa, pb, y0 = x
+        op = _op(case, pa, pb)
+        A = negative_couplings(op, 0.1).matrix if control else op.matrix
+        y = y0.realize(g)
+        return float(min(trajectory(A, y, op.rate).min(), 0.0) / y.max())
+
+    ex = explore(st.tuples(coefficients(), coefficients(), densities()), measure, examples=10, sense=">=")
+    return Outcome(ex.worst, -1e-12, {"worst_example": repr(ex.example)})
+
+
+@register(LABEL, "contraction", title=TITLE, hypotheses=H, spaces=BOXES, sense="<=",
+          statement="||T(t) u||_a <= ||u||_a for every (signed) u and t >= 0.",
+          quantity="max_t ||T(t)u||_a / ||u||_a",
+          control="negative two-step couplings (gamma = 0.5): part of the spectrum is negative")
+def contraction(case: Case, control: bool) -> Outcome:
+    g = case.graph
+
+    def measure(x):
+        pa, pb, seed = x
+        op = _op(case, pa, pb)
+        A = negative_couplings(op, 0.5).matrix if control else op.matrix
+        u = np.random.default_rng(seed).standard_normal(g.n)
+        return max(op.norm(y) for y in trajectory(A, u, op.rate)) / op.norm(u)
+
+    ex = explore(st.tuples(coefficients(), coefficients(), st.integers(0, 2**32 - 1)), measure, examples=10)
+    return Outcome(ex.worst, 1.0 + 1e-12, {"worst_example": repr(ex.example)})

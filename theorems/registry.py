@@ -1,0 +1,207 @@
+"""The check registry, keyed by the paper's LaTeX labels.
+
+A check is one measurable claim of one statement: a function ``run(case, control)`` that
+returns an :class:`Outcome` (what was measured and the bound it must meet).  The same function
+with ``control=True`` runs the *negative control*, which breaks one hypothesis or the
+discretization; the control is *caught* when its outcome violates the same criterion.  So the
+check and its control go through the same measurement code.
+"""
+
+from __future__ import annotations
+
+import inspect
+import math
+import time
+import traceback
+from dataclasses import asdict, dataclass, field
+from typing import Any, Callable, Literal
+
+import numpy as np
+
+Sense = Literal["<=", ">=", "in"]
+
+
+@dataclass(frozen=True)
+class Outcome:
+    """A measured figure, the bound it must meet, and details worth reporting."""
+
+    measured: float
+    bound: float | tuple[float, float]
+    details: dict[str, Any] = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class Check:
+    label: str
+    part: str
+    title: str
+    statement: str
+    hypotheses: tuple[str, ...]
+    spaces: tuple[str, ...]
+    quantity: str
+    sense: Sense
+    control_name: str
+    run: Callable[..., Outcome]
+    source: str
+    slow: bool = False
+    #: spaces where the check runs although a hypothesis of the statement fails there
+    out_of_hypothesis: tuple[str, ...] = ()
+
+    @property
+    def key(self) -> str:
+        return f"{self.label}/{self.part}"
+
+
+REGISTRY: dict[str, Check] = {}
+
+
+def satisfied(sense: Sense, measured: float, bound) -> bool:
+    if measured is None or (isinstance(measured, float) and math.isnan(measured)):
+        return False
+    if sense == "<=":
+        return measured <= bound
+    if sense == ">=":
+        return measured >= bound
+    lo, hi = bound
+    return lo <= measured <= hi
+
+
+def margin(sense: Sense, measured: float, bound) -> float:
+    """Positive when the criterion holds: distance to the bound (to the nearer end of a band)."""
+    if sense == "<=":
+        return float(bound - measured)
+    if sense == ">=":
+        return float(measured - bound)
+    lo, hi = bound
+    return float(min(measured - lo, hi - measured))
+
+
+def register(label: str, part: str, *, title: str, statement: str, hypotheses: tuple[str, ...],
+             spaces: tuple[str, ...], quantity: str, sense: Sense, control: str, slow: bool = False,
+             out_of_hypothesis: tuple[str, ...] = ()):
+    """Decorator: register ``fn(case, control: bool) -> Outcome`` under ``label/part``."""
+
+    def deco(fn: Callable[..., Outcome]) -> Callable[..., Outcome]:
+        src = inspect.getsourcefile(fn) or "?"
+        line = inspect.getsourcelines(fn)[1]
+        key = f"{label}/{part}"
+        if key in REGISTRY:
+            raise ValueError(f"check {key} registered twice")
+        REGISTRY[key] = Check(label, part, title, " ".join(statement.split()), hypotheses, spaces, quantity, sense,
+                              control, fn, f"{src}:{line}", slow, out_of_hypothesis)
+        return fn
+
+    return deco
+
+
+def _clean(x):
+    if isinstance(x, (np.floating, np.integer)):
+        return x.item()
+    if isinstance(x, np.ndarray):
+        return [_clean(v) for v in x.tolist()]
+    if isinstance(x, (list, tuple)):
+        return [_clean(v) for v in x]
+    if isinstance(x, dict):
+        return {str(k): _clean(v) for k, v in x.items()}
+    if isinstance(x, float) and not math.isfinite(x):
+        return str(x)
+    return x
+
+
+@dataclass
+class Record:
+    """One row of the check report (the fields the book and other tools read)."""
+
+    label: str
+    part: str
+    title: str
+    statement: str
+    space: str
+    passed: bool
+    measured: float | None
+    bound: Any
+    sense: str
+    margin: float | None
+    quantity: str
+    negative_control: dict[str, Any]
+    seconds: float
+    in_hypothesis: bool
+    hypotheses: list[str]
+    details: dict[str, Any]
+    source: str
+    error: str | None = None
+
+    def to_json(self) -> dict[str, Any]:
+        return _clean(asdict(self))
+
+
+def _run_one(check: Check, case, control: bool) -> tuple[Outcome | None, str | None]:
+    try:
+        with np.errstate(all="raise"):
+            return check.run(case, control=control), None
+    except Exception as exc:  # a crash is a failed check, reported, never hidden
+        tb = traceback.format_exc(limit=3)
+        return None, f"{type(exc).__name__}: {exc} | {tb.splitlines()[-2].strip() if len(tb.splitlines()) > 1 else ''}"
+
+
+def run_check(check: Check, space: str) -> Record:
+    """Run a check and its negative control on ``space``."""
+    from .cases import get_case
+
+    t0 = time.perf_counter()
+    case = get_case(space)
+    out, err = _run_one(check, case, control=False)
+    ctl, cerr = _run_one(check, case, control=True)
+    passed = out is not None and satisfied(check.sense, out.measured, out.bound)
+    caught = ctl is not None and not satisfied(check.sense, ctl.measured, ctl.bound)
+    details = dict(out.details) if out else {}
+    return Record(
+        label=check.label, part=check.part, title=check.title, statement=check.statement, space=space,
+        passed=bool(passed), measured=None if out is None else float(out.measured),
+        bound=None if out is None else out.bound, sense=check.sense,
+        margin=None if out is None else margin(check.sense, out.measured, out.bound), quantity=check.quantity,
+        negative_control={"name": check.control_name, "caught": bool(caught),
+                          "measured": None if ctl is None else float(ctl.measured),
+                          "bound": None if ctl is None else ctl.bound,
+                          "details": {} if ctl is None else dict(ctl.details), "error": cerr},
+        seconds=time.perf_counter() - t0, in_hypothesis=space not in check.out_of_hypothesis,
+        hypotheses=list(check.hypotheses), details=details, source=check.source, error=err,
+    )
+
+
+def load_all() -> dict[str, Check]:
+    """Import every theorem module so that its checks register."""
+    import importlib
+    import pkgutil
+
+    import theorems
+
+    for mod in pkgutil.iter_modules(theorems.__path__):
+        if mod.name not in {"registry", "cases", "strategies", "profiles", "__main__"}:
+            importlib.import_module(f"theorems.{mod.name}")
+    return REGISTRY
+
+
+def select(labels: list[str] | None = None, spaces: list[str] | None = None, include_slow: bool = False) -> list[tuple[Check, str]]:
+    """(check, space) pairs for the given labels (a label or label/part) and spaces."""
+    from repro.errors import ReproInputError
+
+    checks = load_all()
+    if labels:
+        known = {c.label for c in checks.values()} | set(checks)
+        unknown = [lab for lab in labels if lab not in known]
+        if unknown:
+            raise ReproInputError(f"unknown check label(s) {', '.join(unknown)}; run 'repro check --list' to see the labels")
+    pairs = []
+    for c in checks.values():
+        if labels and c.label not in labels and c.key not in labels:
+            continue
+        if c.slow and not include_slow and not labels:
+            continue
+        for sp in c.spaces:
+            if spaces and sp not in spaces:
+                continue
+            pairs.append((c, sp))
+    if spaces and not pairs:
+        raise ReproInputError(f"no checks run on space(s) {', '.join(spaces)}")
+    return pairs
