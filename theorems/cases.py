@@ -83,6 +83,7 @@ def _heisenberg_case() -> Case:
 
 CASES: dict[str, Callable[[], Case]] = {"euclidean": _euclidean_case, "heisenberg": _heisenberg_case}
 BOXES = ("euclidean", "heisenberg")
+#: cases of the compact manifolds are added here by their modules (see ``register_case``)
 
 
 def register_case(name: str, factory: Callable[[], Case]) -> None:

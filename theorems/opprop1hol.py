@@ -10,7 +10,7 @@ from hypothesis import strategies as st
 
 from repro.grid.operator import assemble
 
-from .cases import BOXES, Case
+from .cases import Case
 from .controls import negative_couplings, one_sided_mean
 from .registry import Outcome, register
 from .strategies import coefficients, densities, explore
@@ -37,7 +37,7 @@ def _op(case: Case, pa, pb):
     return assemble(g, pa.realize(g), pb.realize(g))
 
 
-@register(LABEL, "self-adjoint", title=TITLE, hypotheses=H, spaces=BOXES, sense="<=",
+@register(LABEL, "self-adjoint", title=TITLE, hypotheses=H, assumptions=("asmp1",), sense="<=",
           statement="<A u, v>_a = <u, A v>_a for all u, v: the discrete operator is symmetric in the weighted inner product.",
           quantity="max |<Au,v>_a - <u,Av>_a| / (||Au||_a ||v||_a + ||u||_a ||Av||_a)",
           control="one-sided edge coefficient b_ij = b_i instead of a symmetric mean")
@@ -58,7 +58,7 @@ def self_adjoint(case: Case, control: bool) -> Outcome:
     return Outcome(ex.worst, 1e-12, {"worst_example": repr(ex.example), "examples": len(ex.values)})
 
 
-@register(LABEL, "spectrum", title=TITLE, hypotheses=H, spaces=BOXES, sense="<=",
+@register(LABEL, "spectrum", title=TITLE, hypotheses=H, assumptions=("asmp1",), sense="<=",
           statement="The spectrum of A_a^b is real and nonnegative (full dense spectrum on the check grid).",
           quantity="max(max |Im lam|, -min Re lam) / max |lam|",
           control="negative two-step couplings (gamma = 0.5): a non-Metzler 'higher-order' stencil")
@@ -75,7 +75,7 @@ def spectrum(case: Case, control: bool) -> Outcome:
     return Outcome(ex.worst, 1e-10, {"worst_example": repr(ex.example)})
 
 
-@register(LABEL, "positive", title=TITLE, hypotheses=H, spaces=BOXES, sense=">=",
+@register(LABEL, "positive", title=TITLE, hypotheses=H, assumptions=("asmp1",), sense=">=",
           statement="y0 >= 0 implies T(t) y0 >= 0 (computed with scipy's expm_multiply, which does not build positivity in).",
           quantity="min_t min_i (T(t) y0)_i / max y0",
           control="negative two-step couplings (gamma = 0.1)")
@@ -93,7 +93,7 @@ def positive(case: Case, control: bool) -> Outcome:
     return Outcome(ex.worst, -1e-12, {"worst_example": repr(ex.example)})
 
 
-@register(LABEL, "contraction", title=TITLE, hypotheses=H, spaces=BOXES, sense="<=",
+@register(LABEL, "contraction", title=TITLE, hypotheses=H, assumptions=("asmp1",), sense="<=",
           statement="||T(t) u||_a <= ||u||_a for every (signed) u and t >= 0.",
           quantity="max_t ||T(t)u||_a / ||u||_a",
           control="negative two-step couplings (gamma = 0.5): part of the spectrum is negative")

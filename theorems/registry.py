@@ -37,15 +37,22 @@ class Check:
     title: str
     statement: str
     hypotheses: tuple[str, ...]
-    spaces: tuple[str, ...]
+    spaces: tuple[str, ...] | str
     quantity: str
     sense: Sense
     control_name: str
     run: Callable[..., Outcome]
     source: str
     slow: bool = False
-    #: spaces where the check runs although a hypothesis of the statement fails there
-    out_of_hypothesis: tuple[str, ...] = ()
+    #: structural assumptions of the statement ("asmp1", "asmp2", "chow"); each space records
+    #: whether they hold (Space.hypotheses), and the record says so
+    assumptions: tuple[str, ...] = ()
+
+    def space_names(self) -> tuple[str, ...]:
+        """The spaces this check runs on; ``"*"`` means every registered case."""
+        from .cases import CASES
+
+        return tuple(CASES) if self.spaces == "*" else tuple(self.spaces)
 
     @property
     def key(self) -> str:
@@ -76,10 +83,17 @@ def margin(sense: Sense, measured: float, bound) -> float:
     return float(min(measured - lo, hi - measured))
 
 
+ALL = "*"
+
+
 def register(label: str, part: str, *, title: str, statement: str, hypotheses: tuple[str, ...],
-             spaces: tuple[str, ...], quantity: str, sense: Sense, control: str, slow: bool = False,
-             out_of_hypothesis: tuple[str, ...] = ()):
-    """Decorator: register ``fn(case, control: bool) -> Outcome`` under ``label/part``."""
+             quantity: str, sense: Sense, control: str, spaces: tuple[str, ...] | str = ALL, slow: bool = False,
+             assumptions: tuple[str, ...] = ()):
+    """Decorator: register ``fn(case, control: bool) -> Outcome`` under ``label/part``.
+
+    ``hypotheses`` are the statement's hypotheses in words; ``assumptions`` name the paper's
+    structural assumptions ("asmp1", "asmp2", "chow") whose status on each space is recorded.
+    """
 
     def deco(fn: Callable[..., Outcome]) -> Callable[..., Outcome]:
         src = inspect.getsourcefile(fn) or "?"
@@ -88,7 +102,7 @@ def register(label: str, part: str, *, title: str, statement: str, hypotheses: t
         if key in REGISTRY:
             raise ValueError(f"check {key} registered twice")
         REGISTRY[key] = Check(label, part, title, " ".join(statement.split()), hypotheses, spaces, quantity, sense,
-                              control, fn, f"{src}:{line}", slow, out_of_hypothesis)
+                              control, fn, f"{src}:{line}", slow, tuple(assumptions))
         return fn
 
     return deco
@@ -125,7 +139,8 @@ class Record:
     quantity: str
     negative_control: dict[str, Any]
     seconds: float
-    in_hypothesis: bool
+    in_hypothesis: bool | None
+    assumptions: dict[str, str]
     hypotheses: list[str]
     details: dict[str, Any]
     source: str
@@ -133,6 +148,19 @@ class Record:
 
     def to_json(self) -> dict[str, Any]:
         return _clean(asdict(self))
+
+
+def assumption_status(space, name: str) -> str:
+    """'holds' if some numbered condition of assumption ``name`` holds on the space, 'violated'
+    if all of them are violated, else 'not checkable'."""
+    rows = [h for h in space.hypotheses() if h.name == name or h.name.startswith(name + "(")]
+    if not rows:
+        return "not checkable"
+    if any(h.status == "holds" for h in rows):
+        return "holds"
+    if all(h.status == "violated" for h in rows):
+        return "violated"
+    return "not checkable"
 
 
 def _run_one(check: Check, case, control: bool) -> tuple[Outcome | None, str | None]:
@@ -155,6 +183,9 @@ def run_check(check: Check, space: str) -> Record:
     passed = out is not None and satisfied(check.sense, out.measured, out.bound)
     caught = ctl is not None and not satisfied(check.sense, ctl.measured, ctl.bound)
     details = dict(out.details) if out else {}
+    status = {name: assumption_status(case.space, name) for name in check.assumptions}
+    in_hyp = (True if all(v == "holds" for v in status.values())
+              else False if any(v == "violated" for v in status.values()) else None)
     return Record(
         label=check.label, part=check.part, title=check.title, statement=check.statement, space=space,
         passed=bool(passed), measured=None if out is None else float(out.measured),
@@ -164,7 +195,7 @@ def run_check(check: Check, space: str) -> Record:
                           "measured": None if ctl is None else float(ctl.measured),
                           "bound": None if ctl is None else ctl.bound,
                           "details": {} if ctl is None else dict(ctl.details), "error": cerr},
-        seconds=time.perf_counter() - t0, in_hypothesis=space not in check.out_of_hypothesis,
+        seconds=time.perf_counter() - t0, in_hypothesis=in_hyp, assumptions=status,
         hypotheses=list(check.hypotheses), details=details, source=check.source, error=err,
     )
 
@@ -198,7 +229,7 @@ def select(labels: list[str] | None = None, spaces: list[str] | None = None, inc
             continue
         if c.slow and not include_slow and not labels:
             continue
-        for sp in c.spaces:
+        for sp in c.space_names():
             if spaces and sp not in spaces:
                 continue
             pairs.append((c, sp))
