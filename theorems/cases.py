@@ -78,7 +78,7 @@ def _euclidean_case() -> Case:
 def _heisenberg_case() -> Case:
     box = get_space("heisenberg")
     return Case("heisenberg", box, lambda r: heisenberg_lattice(box, 1.0 / r), 8, (6, 12, 24),
-                lambda r: heisenberg_lattice(box, 1.0 / r, edges="two"), None, 4)
+                lambda r: heisenberg_lattice(box, 1.0 / r, edges="two", boundary="drop"), None, 4)
 
 
 CASES: dict[str, Callable[[], Case]] = {"euclidean": _euclidean_case, "heisenberg": _heisenberg_case}

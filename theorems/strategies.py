@@ -11,7 +11,7 @@ from dataclasses import dataclass
 from typing import Any, Callable
 
 import numpy as np
-from hypothesis import given, settings, target
+from hypothesis import Phase, given, settings, target
 from hypothesis import strategies as st
 
 from repro.grid.graph import WeightedGraph
@@ -99,9 +99,30 @@ def coefficients(lo: float = 0.2, hi: float = 5.0) -> st.SearchStrategy[Coeffici
                      seed=st.integers(0, 2**32 - 1), lo=unit_floats(lo, 1.0), hi=unit_floats(1.0, hi))
 
 
-def signed_vectors() -> st.SearchStrategy[int]:
-    """Seeds for signed test vectors (standard normal entries)."""
-    return st.integers(0, 2**32 - 1)
+@dataclass(frozen=True)
+class SignedSpec:
+    """A signed test vector: white noise, or a plane wave of drawn direction and frequency."""
+
+    kind: str
+    seed: int
+    frequency: float
+    shift: float
+
+    def realize(self, graph: WeightedGraph) -> np.ndarray:
+        rng = np.random.default_rng(self.seed)
+        if self.kind == "noise":
+            return rng.standard_normal(graph.n) + self.shift
+        u = _unit(graph.points)
+        direction = rng.standard_normal(u.shape[1])
+        direction /= np.linalg.norm(direction)
+        per_side = graph.n ** (1.0 / u.shape[1])
+        return np.cos(np.pi * self.frequency * per_side * (u @ direction) + 2 * np.pi * rng.random()) + self.shift
+
+
+def signed_vectors() -> st.SearchStrategy[SignedSpec]:
+    """Signed test vectors: noise or waves up to the grid's Nyquist frequency, with an offset."""
+    return st.builds(SignedSpec, kind=st.sampled_from(["noise", "wave"]), seed=st.integers(0, 2**32 - 1),
+                     frequency=unit_floats(0.0, 1.0), shift=st.sampled_from([0.0, 0.5, -1.0]))
 
 
 @dataclass
@@ -118,7 +139,9 @@ def explore(strategy: st.SearchStrategy, fn: Callable[[Any], float], *, examples
     """
     seen: list[tuple[float, Any]] = []
 
-    @settings(max_examples=max(1, examples * SCALE[active()]))
+    # no shrinking: the worst value is what is reported, and a crash is reported as it happens
+    @settings(max_examples=max(1, examples * SCALE[active()]),
+              phases=[Phase.explicit, Phase.reuse, Phase.generate, Phase.target])
     @given(strategy)
     def _run(x):
         v = float(fn(x))

@@ -18,7 +18,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--json", action="store_true", help="print a JSON list of records")
     p.add_argument("--out", metavar="FILE", help="also write the JSON report to FILE (atomically)")
     p.add_argument("--profile", choices=["ci", "thorough"], default=None, help="hypothesis profile (default: ci)")
-    p.add_argument("--slow", action="store_true", help="include checks marked slow")
+    p.add_argument("--quick", action="store_true", help="skip the checks marked slow (long refinements)")
     p.add_argument("--list", action="store_true", help="list the registered checks and exit")
 
 
@@ -38,7 +38,7 @@ def main(args: argparse.Namespace) -> int:
     profiles.load(args.profile)
     from theorems.registry import run_check, select
 
-    pairs = select(args.labels or None, args.spaces, include_slow=args.slow)
+    pairs = select(args.labels or None, args.spaces, include_slow=not args.quick)
     if args.list:
         for c, sp in pairs:
             print(f"{c.key:45s} {sp:11s} {c.title}")

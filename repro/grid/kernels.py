@@ -21,6 +21,20 @@ def _csr_matvec(indptr, indices, data, x, out):
         out[i] = acc
 
 
+@nb.njit(cache=True, fastmath=False)
+def _csr_matvec_serial(indptr, indices, data, x, out):
+    n = out.shape[0]
+    for i in range(n):
+        acc = 0.0
+        for p in range(indptr[i], indptr[i + 1]):
+            acc += data[p] * x[indices[p]]
+        out[i] = acc
+
+
+#: below this many nonzeros a parallel region costs more than it saves
+PARALLEL_MIN_NNZ = 200_000
+
+
 class CSRMatVec:
     """y = M x for a fixed CSR matrix, threaded; indices are stored as int32 when they fit."""
 
@@ -45,7 +59,8 @@ class CSRMatVec:
     def __call__(self, x: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
         if out is None:
             out = np.empty(self.shape[0])
-        _csr_matvec(self.indptr, self.indices, self.data, x, out)
+        kernel = _csr_matvec if self.nnz >= PARALLEL_MIN_NNZ else _csr_matvec_serial
+        kernel(self.indptr, self.indices, self.data, x, out)
         return out
 
 

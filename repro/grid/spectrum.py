@@ -46,11 +46,17 @@ def low_spectrum(op: GeneratorA, k: int = 8, method: str = "auto", tol: float = 
         vals, vecs = vals[:k], vecs[:, :k]
     elif method == "shift-invert":
         sigma = -1e-3 * float(np.median(S.diagonal()))
-        vals, vecs = spla.eigsh(S, k=k, sigma=sigma, which="LM", tol=tol)
+        v0 = np.sqrt(m) * (1.0 + 0.1 * np.cos(np.arange(n)))  # fixed start: reproducible results
+        vals, vecs = spla.eigsh(S, k=k, sigma=sigma, which="LM", tol=tol, v0=v0)
     else:
         import pyamg
 
-        ml = pyamg.smoothed_aggregation_solver(S + sps.identity(n) * 1e-8 * float(S.diagonal().mean()))
+        state = np.random.get_state()  # pyamg draws from the global stream; keep results reproducible
+        np.random.seed(0)
+        try:
+            ml = pyamg.smoothed_aggregation_solver(S + sps.identity(n) * 1e-8 * float(S.diagonal().mean()))
+        finally:
+            np.random.set_state(state)
         rng = np.random.default_rng(0)
         X = rng.standard_normal((n, k + 4))
         X[:, 0] = np.sqrt(m) / np.linalg.norm(np.sqrt(m))

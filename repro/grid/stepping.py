@@ -14,11 +14,12 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from math import lgamma, log, sqrt
+from math import log, sqrt
 
 import numpy as np
 import scipy.sparse as sps
 import scipy.sparse.linalg as spla
+from scipy.special import gammaln
 
 from ..errors import ReproInputError, as_float_array, require_choice, require_positive_scalar
 from .kernels import CSRMatVec
@@ -32,12 +33,24 @@ def _poisson_weights(lam: float, tol: float) -> np.ndarray:
     """Poisson(lam) probabilities for k = 0..K, with the tail beyond K below ``tol``."""
     kmax = int(lam + 10.0 * sqrt(lam + 1.0) + 30)
     k = np.arange(kmax + 1)
-    logp = -lam + k * log(lam) - np.array([lgamma(i + 1.0) for i in k])
+    logp = -lam + k * log(lam) - gammaln(k + 1.0)
     with np.errstate(under="ignore"):
         p = np.exp(logp)
     tail = 1.0 - np.cumsum(p)
     cut = int(np.searchsorted(-tail, -tol)) if np.any(tail < tol) else kmax
     return p[: cut + 1]
+
+
+def _uniformized(op: GeneratorA) -> tuple[float, CSRMatVec]:
+    """(q, P = I - A/q) for the operator, built once and kept on it."""
+    cached = op.__dict__.get("_uniformized")
+    if cached is None:
+        q = op.rate * (1.0 + 1e-12)
+        P = (sps.identity(op.graph.n, format="csr") - op.matrix / q).tocsr()
+        P.data[P.data < 0] = 0.0  # structurally nonnegative; clear rounding-level negatives
+        cached = (q, CSRMatVec(P))
+        op.__dict__["_uniformized"] = cached
+    return cached
 
 
 def exp_step(op: GeneratorA, y: np.ndarray, t: float, method: str = "uniformization", tol: float = 1e-16) -> np.ndarray:
@@ -53,23 +66,21 @@ def exp_step(op: GeneratorA, y: np.ndarray, t: float, method: str = "uniformizat
     if method == "expm_multiply":
         with np.errstate(under="ignore"):
             return spla.expm_multiply(-t * A, y)
-    q = op.rate * (1.0 + 1e-12)
-    if q == 0.0:
+    if op.rate == 0.0:
         return y.copy()
-    P = (sps.identity(op.graph.n, format="csr") - A / q).tocsr()
-    P.data[P.data < 0] = 0.0  # remove -0.0 / rounding on structurally nonnegative entries
-    matvec = CSRMatVec(P)
+    q, matvec = _uniformized(op)
     nblocks = max(1, int(np.ceil(q * t / _BLOCK)))
     weights = _poisson_weights(q * t / nblocks, tol / nblocks)
     out = y.copy()
     term, nxt = np.empty_like(y), np.empty_like(y)
-    for _ in range(nblocks):
-        term[:] = out
-        out *= weights[0]
-        for wk in weights[1:]:
-            matvec(term, nxt)
-            term, nxt = nxt, term
-            out += wk * term
+    with np.errstate(under="ignore"):  # far tails of a spreading density underflow harmlessly
+        for _ in range(nblocks):
+            term[:] = out
+            out *= weights[0]
+            for wk in weights[1:]:
+                matvec(term, nxt)
+                term, nxt = nxt, term
+                out += wk * term
     return out
 
 

@@ -1,0 +1,109 @@
+"""Sweepable tasks of the linear model y_t = -A_a^b y (eq. Mainsysan) on the box grids.
+
+The target is the Section V Brockett target (eight balls of radius 12.5 at {25, 75}^3 in
+[0, 100]^3, ``repro.targets.brockett_balls``) carried affinely onto the chosen box, with floor
+delta: y^d = c (1_union + delta), normalized by grid quadrature.  A feedback law of Section III
+(``repro.feedback``) turns it into the pair (a, b) = (1/y^d, b(a)) of A_a^b, whose equilibrium
+is y^d (thm:stablin).
+
+* ``linear-gap``: lambda_1 of A_a^b, the rate of thm:stablin, on a grid of ``cells`` per side.
+* ``linear-decay``: a random initial density y_0 (i.i.d. uniform node values, normalized; drawn
+  from the task's seed) is advanced to time T by uniformization (``exp_step``); reports the L1
+  and L^2_a distances to the discrete equilibrium and the margin of the bound
+  ||y_T - f||_a <= exp(-lambda_1 T) ||y_0 - f||_a of thm:stablin.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from theorems.cases import get_case  # the box grids of the checks (imported by the workers' warm-up)
+
+from ..errors import ReproInputError
+from ..feedback import LAWS, pair
+from ..grid.graph import WeightedGraph
+from ..grid.norms import l1
+from ..grid.operator import GeneratorA, assemble
+from ..grid.spectrum import low_spectrum
+from ..grid.stepping import exp_step
+from ..targets import brockett_balls
+from .tasks import Param, task
+
+BOXES = ("euclidean", "heisenberg")
+
+PARAMS = {
+    "space": Param(str, "euclidean", "box space (a case of theorems.cases)", choices=BOXES),
+    "cells": Param(int, 8, "grid resolution: cells per side (Euclidean) or 1/h (Heisenberg lattice)", minimum=2),
+    "law": Param(str, "diffusion", "feedback law of Section III", choices=LAWS),
+    "delta": Param(float, 0.1, "floor of the target, y^d = c (1_union + delta)", positive=True),
+}
+
+
+def box_grid(space: str, cells: int) -> WeightedGraph:
+    """The grid of the box ``space`` at resolution ``cells`` (the builder of its check case)."""
+    return get_case(space).grid(cells)
+
+
+def box_target(space: str, graph: WeightedGraph, delta: float) -> np.ndarray:
+    """Node values of the Brockett target with floor ``delta`` carried onto the box ``space``."""
+    box = get_case(space).space
+    unit = 100.0 * (graph.points - np.asarray(box.lo)) / box.lengths
+    target = brockett_balls(floor=delta)
+    inside = int(target.indicator(unit).sum())
+    if inside == 0:
+        raise ReproInputError(f"no node of the {graph.name} grid lies in the target's balls; refine the grid (cells)")
+    return target.normalize_on(graph.w, unit)
+
+
+#: largest grid whose gap is computed densely; above it, LOBPCG.  Not shift-invert Lanczos: its
+#: ARPACK start vector comes from fresh OS entropy, so repeated runs differ in the last bits.
+DENSE_MAX = 1500
+
+
+def gap_of(op: GeneratorA) -> float:
+    """lambda_1 of A_a^b by a route that repeats bit for bit (dense, or LOBPCG whose AMG
+    set-up draws from numpy's global stream, which the sweep runner seeds per task)."""
+    return low_spectrum(op, k=2, method="dense" if op.graph.n <= DENSE_MAX else "lobpcg").gap
+
+
+def linear_operator(params: dict) -> tuple[GeneratorA, np.ndarray]:
+    """A_a^b for the task's target and law, and the target node values y^d."""
+    g = box_grid(params["space"], params["cells"])
+    yd = box_target(params["space"], g, params["delta"])
+    fb = pair(params["law"], yd)
+    return assemble(g, fb.a, fb.b), yd
+
+
+@task("linear-gap", params=PARAMS, outputs=("gap", "nodes", "rate", "target_ratio"), version="1")
+def linear_gap(params: dict, seed: np.random.SeedSequence) -> dict[str, float]:
+    """Spectral gap lambda_1 of A_a^b for the floored Brockett target under a feedback law (thm:stablin).
+
+    Deterministic: the seed is not used.  ``rate`` is max_i (A_a^b)_ii, ``target_ratio`` is
+    max y^d / min y^d = 1 + 1/delta.
+    """
+    op, yd = linear_operator(params)
+    return {"gap": gap_of(op), "nodes": float(op.graph.n), "rate": op.rate,
+            "target_ratio": float(yd.max() / yd.min())}
+
+
+@task("linear-decay", params={**PARAMS, "T": Param(float, 0.05, "final time", positive=True)},
+      outputs=("l1_0", "l1_T", "l2a_0", "l2a_T", "gap", "log_margin", "mass_defect", "min_density"), version="1")
+def linear_decay(params: dict, seed: np.random.SeedSequence) -> dict[str, float]:
+    """Distance to the target at time T from a random initial density drawn with the task's seed (thm:stablin).
+
+    ``log_margin`` = log(||y_T - f||_a / ||y_0 - f||_a) + lambda_1 T, which thm:stablin bounds
+    by 0; ``mass_defect`` = |sum w y_T - 1| and ``min_density`` = min y_T (exact positivity).
+    """
+    op, _ = linear_operator(params)
+    g = op.graph
+    rng = np.random.default_rng(seed)
+    u = rng.random(g.n)
+    y0 = u / g.integrate(u)
+    f = op.equilibrium
+    yT = exp_step(op, y0, params["T"])
+    gap = gap_of(op)
+    e0, eT = op.norm(y0 - f), op.norm(yT - f)
+    return {"l1_0": l1(g, y0 - f), "l1_T": l1(g, yT - f), "l2a_0": e0, "l2a_T": eT, "gap": gap,
+            "log_margin": math.log(eT / e0) + gap * params["T"], "mass_defect": abs(g.integrate(yT) - 1.0),
+            "min_density": float(yT.min())}
