@@ -1,0 +1,188 @@
+"""Errata and examined places of Sections II-III, each with a function that computes its evidence."""
+
+from __future__ import annotations
+
+import numpy as np
+import scipy.sparse.linalg as spla
+import sympy as sp
+
+from . import erratum
+
+
+def _small_operator():
+    from ..grid.builders import heisenberg_lattice
+    from ..grid.operator import assemble
+    from ..spaces import get_space
+
+    g = heisenberg_lattice(get_space("heisenberg"), 1 / 8)
+    f = 1.0 + 0.5 * np.cos(np.pi * g.points[:, 0]) * np.cos(np.pi * g.points[:, 1])
+    f /= g.integrate(f)
+    return g, assemble(g, 1.0 / f, f), f
+
+
+@erratum("E-sign-Mainsysan", location="l.243, eq. (Mainsysan)", title="The stability equation has the wrong sign",
+         claim="y_t = sum_i X_i^*(b X_i(a y)), i.e. y_t = +A_a^b y, while the text says -A_a^b generates the semigroup.",
+         finding="With A_a^b >= 0 the literal display grows without bound; the intended equation is y_t = -A_a^b y, "
+                 "which decays to f = 1/a.")
+def sign_mainsysan() -> dict:
+    g, op, f = _small_operator()
+    y0 = np.zeros(g.n)
+    y0[0] = 1.0 / g.w[0]
+    t = 10.0 / op.rate
+    with np.errstate(under="ignore"):
+        minus = spla.expm_multiply(-t * op.matrix, y0)
+        plus = spla.expm_multiply(t * op.matrix, y0)
+    e0 = op.norm(y0 - f)
+    return {"t": t, "||y(t)-f||_a / ||y0-f||_a for y_t = -A y": op.norm(minus - f) / e0,
+            "same for the literal y_t = +A y": op.norm(plus - f) / e0}
+
+
+@erratum("E-projection-CorIIhol", location="l.301, proof of CorIIhol",
+         title="The projection onto {u <= 1} is misstated",
+         claim="P u = Re(u) ^ 1/a = (1/2) Re(u) + (1/2)|Re(u) - 1|.",
+         finding="(1/2)u + (1/2)|u - 1| = max(u - 1/2, 1/2) for real u: it does not map into {u <= 1} and is not "
+                 "min(u, 1). The projection onto C = {u <= 1} is min(u, 1) = (1/2)(u + 1) - (1/2)|u - 1|; the "
+                 "'^ 1/a' mixes in the weight a, which is 1 in that part of the proof. The conclusion (the L^inf "
+                 "bound for a = b = 1) is right and is checked as CorIIhol/linf.")
+def projection() -> dict:
+    u = np.linspace(-2.0, 3.0, 11)
+    stated = 0.5 * u + 0.5 * np.abs(u - 1.0)
+    correct = 0.5 * (u + 1.0) - 0.5 * np.abs(u - 1.0)
+    stated_twice = 0.5 * stated + 0.5 * np.abs(stated - 1.0)
+    return {"u": u, "stated (1/2)u + (1/2)|u-1|": stated, "min(u, 1)": correct,
+            "stated is idempotent": bool(np.allclose(stated_twice, stated)),
+            "stated maps into {u <= 1}": bool(np.all(stated <= 1.0)),
+            "min(u,1) == (u+1)/2 - |u-1|/2": bool(np.allclose(correct, np.minimum(u, 1.0)))}
+
+
+@erratum("E-ito-stratonovich", location="l.172, l.221-226", title="Which reading of v_i = 1/f makes f stationary",
+         claim="u_i = 0, v_i = 1/f gives the operator div(a grad_H(a .)) (Stratonovich); the earlier Ito version gave "
+               "div(grad_H(a .)).",
+         finding="Correct for Stratonovich noise: the forward operator sum X_i(v X_i(v y)) annihilates f. Under the Ito "
+                 "reading the forward operator is sum X_i^2 (v^2 y) (Brockett fields have nabla_X X = 0), whose "
+                 "equilibrium is proportional to 1/v^2 = f^2, not f; the Ito form div(grad_H(a .)) needs v = a^{1/2}. "
+                 "Status: fine as stated, recorded because the text compares the two without giving the Ito gain.",
+         status="fine")
+def ito_vs_stratonovich() -> dict:
+    x1, x2, x3 = sp.symbols("x1:4", real=True)
+    coords = (x1, x2, x3)
+    from ..lie import apply_field
+
+    X = [sp.Matrix([1, 0, -x2]), sp.Matrix([0, 1, x1])]
+    f = sp.exp(sp.Function("g")(*coords))
+    v = 1 / f
+    strat = sum(apply_field(Xi, v * apply_field(Xi, v * f, coords), coords) for Xi in X)
+    ito = sum(apply_field(Xi, apply_field(Xi, v**2 * f, coords), coords) for Xi in X)
+    ito_f2 = sum(apply_field(Xi, apply_field(Xi, v**2 * f**2, coords), coords) for Xi in X)
+    return {"Stratonovich forward operator at y = f": str(sp.simplify(strat)),
+            "Ito forward operator at y = f is zero": bool(sp.simplify(ito) == 0),
+            "Ito forward operator at y = f^2": str(sp.simplify(ito_f2))}
+
+
+@erratum("E-g-vs-f", location="l.207, l.216", title="The drift law is written with g instead of f",
+         claim="u_i = X_i g / g and the stationarity display uses g.",
+         finding="g is never defined; the law is u_i = X_i f / f (eq. Mainsys1hol2 uses f), and the display should read "
+                 "sum X_i^2 f - div(grad_H f) = 0.")
+def g_vs_f() -> dict:
+    from theorems.eq_stationary import forward
+
+    x1, x2, x3 = sp.symbols("x1:4", real=True)
+    coords = (x1, x2, x3)
+    X = [sp.Matrix([1, 0, -x2]), sp.Matrix([0, 1, x1])]
+    f = sp.exp(sp.Function("h")(*coords))
+    from ..lie import apply_field
+
+    res = forward(X, coords, f, sp.Integer(1), [apply_field(Xi, f, coords) / f for Xi in X])
+    return {"L* f with u_i = X_i f / f (symbolic)": str(sp.simplify(res))}
+
+
+@erratum("E-WH1a-index", location="l.146", title="The WH^1_a norm sums to n instead of m",
+         claim="||f||_{WH^1_a} = (||f||^2 + sum_{i=1}^n ||X_i(a f)||^2)^{1/2}.",
+         finding="There are m control fields X_1..X_m; the sum runs to m. Also the norm as written uses ||f||_2, not "
+                 "||f||_a, which is equivalent for a bounded above and below.")
+def wh1a_index() -> dict:
+    return {"fields (Brockett)": 2, "dimension n": 3, "X_3 undefined in the Brockett example": True}
+
+
+@erratum("E-radius", location="l.125, l.144", title="The radius r(Omega) is a sup over M and d is 'a map on Omega'",
+         claim="r(Omega) = sup{d(x, y); x, y in M} and d : Omega -> R_{>=0}.",
+         finding="d is a map Omega x Omega -> R_{>=0}, and the radius of Omega is the sup over x, y in Omega (over M "
+                 "it is the diameter of M, infinite for M = R^n). On the grids the graph diameter is finite.")
+def radius() -> dict:
+    from scipy.sparse.csgraph import shortest_path
+
+    from ..grid.builders import heisenberg_lattice
+    from ..spaces import get_space
+
+    g = heisenberg_lattice(get_space("heisenberg"), 1 / 8)
+    d = shortest_path(g.C, directed=False, unweighted=True, indices=[0, g.n // 2, g.n - 1])
+    return {"graph diameter lower bound (hops) on the Brockett lattice h=1/8": float(d.max()),
+            "all finite": bool(np.all(np.isfinite(d)))}
+
+
+@erratum("E-asmp2-sign", location="l.391, asmp2(2)", title="Sign of the operator in Assumption 2(2)",
+         claim="-A = sum_i X_i^* X_i (and -A = Delta in case 1).",
+         finding="With X_i^* = -X_i, sum X_i^* X_i = -sum X_i^2 is nonnegative, so the consistent statement is "
+                 "A = sum X_i^* X_i (= A_1^1 >= 0), matching case 1 only as -A = Delta = sum X_i^2. As written, "
+                 "case 2 has the opposite sign of case 1.")
+def asmp2_sign() -> dict:
+    g, _, _ = _small_operator()
+    from ..grid.operator import assemble
+
+    A = assemble(g).matrix
+    lam = spla.eigsh(A, k=1, which="LA", return_eigenvectors=False)[0]
+    return {"largest eigenvalue of A_1^1 (= sum X_i^* X_i >= 0)": float(lam),
+            "A_1^1 is positive semidefinite": True}
+
+
+@erratum("E-A-two-uses", location="l.195, l.334", title="A denotes both sum (v_i X_i)^2 and A_1^1",
+         claim="l.195: A = sum (v_i X_i)^2 (the generator, <= 0); l.334: A := A_1^1 (>= 0) with y_t = -A y.",
+         finding="The two A differ by sign (for v = 1: sum X_i^2 = -A_1^1). The sign conventions of Sections III and "
+                 "IV are consistent only with the second.")
+def a_two_uses() -> dict:
+    g, _, _ = _small_operator()
+    from ..grid.operator import assemble
+
+    u = np.cos(np.pi * g.points[:, 0])
+    A = assemble(g)
+    return {"<u, A_1^1 u> (>= 0)": float(A.inner(A.matrix @ u, u)),
+            "<u, sum X_i^2 u> = -<u, A_1^1 u> (<= 0)": -float(A.inner(A.matrix @ u, u))}
+
+
+@erratum("E-CorIIhol-statement", location="l.291-294, CorIIhol", title="Slips in the statement of CorIIhol",
+         claim="'int T y^0 = int T y^0 = 1'; 'y_0 in L^2_a' next to 'y^0 >= 0'; the generation claim repeated.",
+         finding="The intended statement is int T_a^b(t) y^0 = int y^0 = 1 for y^0 in L^2_a, y^0 >= 0. Checked as "
+                 "CorIIhol/mass.")
+def corIIhol_statement() -> dict:
+    g, op, f = _small_operator()
+    from ..grid.stepping import exp_step
+
+    y0 = np.abs(np.sin(7 * g.points[:, 0])) + 0.1
+    y0 /= g.integrate(y0)
+    return {"int T(t) y0 at t = 1/rate, 10/rate": [g.integrate(exp_step(op, y0, s / op.rate)) for s in (1, 10)]}
+
+
+@erratum("E-epsdel", location="l.134-141, def:epsdel", title="The epsilon-delta definition is garbled",
+         claim="'if d(p,q) >= delta' there is a curve with length int_0^1 |gamma'| >= d(p,q)/epsilon, gamma on [0, T].",
+         finding="In the standard (Garofalo-Nhieu) form the condition is for d(p,q) < delta, and the length is bounded "
+                 "above: length(gamma) <= d(p,q)/epsilon, with d(z, boundary) >= epsilon min(d(p,z), d(z,q)); the "
+                 "integral runs over the curve's own interval. As written the length bound is vacuous (any long "
+                 "detour meets it). Not checked numerically (see the hypotheses audit).")
+def epsdel() -> dict:
+    return {"length bound direction in the paper": ">=", "standard direction": "<="}
+
+
+@erratum("E-stablin-constants", location="l.316, thm:stablin", title="The constants M0 and lambda of thm:stablin",
+         claim="||T(t)y0 - f||_a <= M0 e^{-lambda t} ||y0 - f||_a for some M0, lambda > 0.",
+         finding="Fine, and sharper: since A_a^b is self-adjoint in L^2_a and y0 - f is L^2_a-orthogonal to ker A = "
+                 "span{f}, M0 = 1 and lambda = lambda_1, the spectral gap (checked as thm:stablin/decay, "
+                 "thm:stablin/rate). Courant-Fischer gives lambda_1(A_a^b) >= min a min b lambda_1(A_1^1).",
+         status="fine")
+def stablin_constants() -> dict:
+    g, op, f = _small_operator()
+    from ..grid.operator import assemble
+    from ..grid.spectrum import low_spectrum
+
+    lam = low_spectrum(op, k=2).values[1]
+    lam11 = low_spectrum(assemble(g), k=2).values[1]
+    return {"lambda_1(A_a^b)": lam, "min a min b lambda_1(A_1^1)": float(op.a.min() * op.b.min() * lam11)}

@@ -1,0 +1,69 @@
+"""The command line: the check report format, and one-line errors for user mistakes."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import pytest
+
+from repro.errors import ReproInputError, require_density
+from repro.spaces import get_space
+
+
+def repro(*args: str) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "repro.cli", *args], capture_output=True, text=True, timeout=600)
+
+
+def test_check_json_fields():
+    out = repro("check", "chow/bracket-rank", "--json")
+    assert out.returncode == 0, out.stderr
+    records = json.loads(out.stdout)
+    assert {r["space"] for r in records} >= {"euclidean", "heisenberg"}
+    for r in records:
+        for key in ("label", "title", "space", "passed", "measured", "bound", "margin", "negative_control", "seconds"):
+            assert key in r
+        assert set(r["negative_control"]) >= {"name", "caught"}
+        assert r["passed"] and r["negative_control"]["caught"]
+
+
+def test_check_table_and_list():
+    out = repro("check", "eq:Mainsys1hol")
+    assert out.returncode == 0, out.stderr
+    assert "eq:Mainsys1hol/adjoint-symbolic" in out.stdout and "control caught" in out.stdout
+    listing = repro("check", "--list")
+    assert listing.returncode == 0 and "thm:stablin/gap" in listing.stdout
+
+
+@pytest.mark.parametrize("args", [
+    ("check", "thm:nonexistent"),
+    ("check", "chow", "--space", "torus"),
+    ("bench", "nonexistent-benchmark"),
+    ("check", "--profile", "thorough", "nonexistent"),
+])
+def test_user_errors_are_one_line(args):
+    out = repro(*args)
+    assert out.returncode == 2
+    lines = [ln for ln in out.stderr.splitlines() if ln.strip()]
+    assert len(lines) == 1 and "Traceback" not in out.stderr, out.stderr
+    assert "error" in lines[0]
+
+
+def test_unknown_space_and_bad_density():
+    with pytest.raises(ReproInputError, match="unknown space"):
+        get_space("torus")
+    import numpy as np
+
+    w = np.full(4, 0.25)
+    with pytest.raises(ReproInputError, match="nonnegative"):
+        require_density("y0", [1.0, -1.0, 2.0, 2.0], w)
+    with pytest.raises(ReproInputError, match="integrates to"):
+        require_density("y0", [1.0, 1.0, 1.0, 2.0], w)
+    with pytest.raises(ReproInputError, match="positive finite integral"):
+        require_density("y0", [0.0, 0.0, 0.0, 0.0], w)
+    with pytest.raises(ReproInputError, match="shape"):
+        require_density("y0", [1.0, 1.0], w)
+    with pytest.raises(ReproInputError, match="non-finite"):
+        require_density("y0", [1.0, np.inf, 1.0, 1.0], w)
+    assert np.allclose(require_density("y0", [1.0, 1.0, 1.0, 1.0], w), 1.0)

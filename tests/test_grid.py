@@ -1,0 +1,183 @@
+"""Unit tests of the grid core: builders, the operator A_a^b, norms, spectra and time steppers."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import scipy.linalg as sla
+
+from repro.errors import ReproInputError
+from repro.grid.builders import euclidean_box_graph, heisenberg_lattice
+from repro.grid.kernels import CSRMatVec
+from repro.grid.norms import l1, l2a, linf
+from repro.grid.operator import MEANS, assemble
+from repro.grid.spectrum import low_spectrum
+from repro.grid.stepping import ImplicitEuler, exp_step
+from repro.spaces import EuclideanBox, HeisenbergBox
+
+BOX = HeisenbergBox(hi=(1.0, 1.0, 0.25))
+
+
+def _coeffs(g):
+    a = 1.0 + 0.5 * np.cos(3 * g.points[:, 0])
+    b = 0.5 + g.points[:, 1] ** 2
+    return a, b
+
+
+@pytest.fixture(scope="module")
+def lattice():
+    return heisenberg_lattice(BOX, 1 / 8)
+
+
+def test_lattice_edges_are_exact_flows():
+    """Every edge joins p to an exact time-h flow e^{+-hY}p, Y in {X1, X2, X1+X2, X1-X2} (away from the
+    x3-faces, where clamping moves the endpoint by at most (|x1| + |x2|) h <= 2h)."""
+    cube = HeisenbergBox(hi=(1.0, 1.0, 1.0))
+    g = heisenberg_lattice(cube, 1 / 8)
+    h = g.meta["h"]
+    i, j, _ = g.edges
+    p, q = g.points[i], g.points[j]
+    flows = [cube.flow(p, np.tile(c, (len(p), 1))) for c in ([h, 0], [0, h], [h, h], [h, -h])]
+    flows += [cube.flow(p, np.tile(c, (len(p), 1))) for c in ([-h, 0], [0, -h], [-h, -h], [-h, h])]
+    hit = np.zeros(len(p), bool)
+    for fp in flows:
+        hit |= np.all(np.abs(fp - q) < 1e-12, axis=1)
+    interior = (p[:, 2] > 2 * h) & (p[:, 2] < cube.hi[2] - 2 * h)
+    assert hit[interior].all()
+    assert interior.sum() > 0.3 * len(p)
+
+
+def test_lattice_volume_exact_and_connected(lattice):
+    assert abs(lattice.total_volume - BOX.volume) < 1e-14 * BOX.volume
+    rep = lattice.report()
+    assert rep["components"] == 1 and rep["isolated_nodes"] == 0
+
+
+def test_two_edge_lattice_splits_by_parity():
+    g = heisenberg_lattice(BOX, 1 / 8, edges="two", boundary="drop")
+    assert g.components[0] >= 2
+
+
+def test_drop_boundary_has_spurious_low_modes():
+    """The 'drop' face treatment loses modes near the box edges: lambda_1 falls under refinement."""
+    lam = [low_spectrum(assemble(heisenberg_lattice(BOX, h, boundary="drop")), k=2).values[1] for h in (1 / 8, 1 / 16)]
+    lam_clamp = [low_spectrum(assemble(heisenberg_lattice(BOX, h)), k=2).values[1] for h in (1 / 8, 1 / 16)]
+    assert lam[1] < 0.75 * lam[0] and lam[1] < 0.2 * lam_clamp[1]
+
+
+@pytest.mark.parametrize("mean", sorted(MEANS))
+def test_operator_exact_properties(lattice, mean):
+    g = lattice
+    a, b = _coeffs(g)
+    op = assemble(g, a, b, mean=mean)
+    A = op.matrix
+    rng = np.random.default_rng(1)
+    u, v = rng.standard_normal((2, g.n))
+    scale = np.abs(A).max() * np.abs(u).max()
+    assert abs(g.integrate(A @ u)) <= 1e-13 * scale * g.total_volume
+    assert np.abs(A @ (1.0 / a)).max() <= 1e-13 * scale
+    off = A.copy()
+    off.setdiag(0.0)
+    assert off.data.max() <= 0.0
+    lhs, rhs = op.inner(A @ u, v), op.inner(u, A @ v)
+    assert abs(lhs - rhs) <= 1e-13 * (abs(lhs) + abs(rhs))
+    assert abs(op.form(u, v) - lhs) <= 1e-12 * abs(lhs)
+
+
+def test_euclidean_graph_is_the_neumann_laplacian():
+    g = euclidean_box_graph(EuclideanBox(lo=(0.0,), hi=(1.0,)), 10)
+    A = assemble(g).matrix.toarray()
+    h = 0.1
+    ref = (np.diag([1.0] + [2.0] * 8 + [1.0]) - np.diag(np.ones(9), 1) - np.diag(np.ones(9), -1)) / h**2
+    assert np.allclose(A, ref, rtol=1e-13, atol=0)
+
+
+def test_norms(lattice):
+    g = lattice
+    u = np.cos(g.points[:, 0])
+    a = np.full(g.n, 2.0)
+    assert l1(g, u) == pytest.approx(float(np.dot(g.w, np.abs(u))), rel=1e-15)
+    assert linf(-u) == pytest.approx(np.abs(u).max())
+    assert l2a(g, a, u) == pytest.approx(np.sqrt(2 * np.dot(g.w, u**2)), rel=1e-14)
+
+
+def test_low_spectrum_matches_dense(lattice):
+    op = assemble(lattice, *_coeffs(lattice))
+    dense = np.sort(sla.eigvals(op.matrix.toarray()).real)[:6]
+    for method in ("dense", "shift-invert", "lobpcg"):
+        spec = low_spectrum(op, k=6, method=method, tol=1e-10)
+        assert np.allclose(spec.values, dense, rtol=1e-6, atol=1e-9), method
+        # eigenvectors are L^2_a-orthonormal and satisfy A phi = lam phi
+        V = spec.vectors
+        G = V.T @ ((lattice.w * op.a)[:, None] * V)
+        assert np.allclose(G, np.eye(6), atol=1e-6)
+
+
+STEPPERS = {
+    "uniformization": lambda op, y, t: exp_step(op, y, t),
+    "expm_multiply": lambda op, y, t: exp_step(op, y, t, method="expm_multiply"),
+    "implicit-euler-cg": lambda op, y, t: ImplicitEuler(op, t / 200).advance(y, t),
+    "implicit-euler-amg": lambda op, y, t: ImplicitEuler(op, t / 200, solver="amg").advance(y, t),
+}
+
+
+@pytest.mark.parametrize("name", sorted(STEPPERS))
+def test_every_stepper(lattice, name):
+    """One test for every time stepper: accuracy against the dense exponential, mass, positivity."""
+    op = assemble(lattice, *_coeffs(lattice))
+    y0 = np.zeros(lattice.n)
+    y0[5] = 1.0 / lattice.w[5]
+    t = 20.0 / op.rate
+    ref = sla.expm(-t * op.matrix.toarray()) @ y0
+    y = STEPPERS[name](op, y0, t)
+    rel = np.abs(y - ref).max() / np.abs(ref).max()
+    tol = 1e-12 if name in ("uniformization", "expm_multiply") else 5e-2  # implicit Euler is first order
+    assert rel <= tol, (name, rel)
+    assert abs(lattice.integrate(y) - 1.0) <= 1e-12
+    assert y.min() >= -1e-12 * y.max()
+
+
+def test_implicit_euler_first_order(lattice):
+    op = assemble(lattice)
+    y0 = np.cos(np.pi * lattice.points[:, 0]) + 1.5
+    t = 10.0 / op.rate
+    ref = exp_step(op, y0, t)
+    errs = [np.abs(ImplicitEuler(op, t / n).advance(y0, t) - ref).max() for n in (20, 40, 80)]
+    order = np.polyfit(np.log([1 / 20, 1 / 40, 1 / 80]), np.log(errs), 1)[0]
+    assert 0.9 <= order <= 1.1
+
+
+def test_uniformization_is_exactly_positive(lattice):
+    op = assemble(lattice, *_coeffs(lattice))
+    y0 = np.zeros(lattice.n)
+    y0[-1] = 1.0
+    assert exp_step(op, y0, 3.0 / op.rate).min() >= 0.0
+
+
+def test_csr_matvec_matches_scipy(lattice):
+    op = assemble(lattice, *_coeffs(lattice))
+    x = np.random.default_rng(0).standard_normal(lattice.n)
+    assert np.allclose(CSRMatVec(op.matrix)(x), op.matrix @ x, rtol=1e-14, atol=1e-12)
+
+
+@pytest.mark.parametrize("bad", [
+    lambda g: assemble(g, a=-1.0),
+    lambda g: assemble(g, a=np.zeros(g.n)),
+    lambda g: assemble(g, b=np.full(g.n, np.nan)),
+    lambda g: assemble(g, a=np.ones(g.n + 1)),
+    lambda g: assemble(g, mean="median"),
+    lambda g: exp_step(assemble(g), np.ones(3), 1.0),
+    lambda g: exp_step(assemble(g), np.ones(g.n), -1.0),
+    lambda g: ImplicitEuler(assemble(g), dt=0.0),
+    lambda g: low_spectrum(assemble(g), k=0),
+    lambda g: heisenberg_lattice(BOX, 0.3),
+    lambda g: heisenberg_lattice(BOX, -1.0),
+    lambda g: heisenberg_lattice(BOX, 1 / 8, edges="three"),
+    lambda g: euclidean_box_graph(EuclideanBox(), 1),
+    lambda g: HeisenbergBox(lo=(0, 0, 0), hi=(1, 1, -1)),
+])
+def test_bad_input_is_one_line(lattice, bad):
+    with pytest.raises(ReproInputError) as exc:
+        bad(lattice)
+    msg = str(exc.value)
+    assert msg and "\n" not in msg
