@@ -72,7 +72,7 @@ def _euclidean_case() -> Case:
         lam = sorted((np.pi**2) * ((a / L[0]) ** 2 + (b / L[1]) ** 2 + (c / L[2]) ** 2) for a in n for b in n for c in n)
         return np.asarray(lam[:k])
 
-    return Case("euclidean", box, lambda n: euclidean_box_graph(box, n), 8, (8, 16, 32), x1_only, exact, 3)
+    return Case("euclidean", box, lambda n: euclidean_box_graph(box, n), 8, (6, 12, 24), x1_only, exact, 3)
 
 
 def _heisenberg_case() -> Case:

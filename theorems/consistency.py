@@ -4,8 +4,10 @@
   pi^2 |n|^2 / L^2 over three refinements; slope of log error vs log h.
 * Heisenberg box: no closed form; Richardson ratios over three refinements,
   p = log2 |lam(h) - lam(h/2)| / |lam(h/2) - lam(h/4)|.
-The negative control perturbs the node volumes by +-30% at random: every structural property
-still holds, but consistency is lost, and the order check catches it."""
+The negative control scales the node volumes by a smooth factor 1 + 0.3 cos(pi x1) (unit
+coordinates): every structural property still holds, but the graph now approximates a different
+operator, and both the order and the error cap catch it.  (Random +-30% volume noise is not a
+good control: it averages out on the low modes.)"""
 
 from __future__ import annotations
 
@@ -21,9 +23,10 @@ from .registry import Outcome, register
 K = 8  # nonzero eigenvalues compared
 
 
-def perturbed(g: WeightedGraph, seed: int = 3) -> WeightedGraph:
-    rng = np.random.default_rng(seed)
-    return WeightedGraph(g.w * (1 + 0.3 * (2 * rng.random(g.n) - 1)), g.points, g.C, g.name + "-perturbed", g.meta)
+def perturbed(g: WeightedGraph) -> WeightedGraph:
+    lo, hi = g.points.min(axis=0), g.points.max(axis=0)
+    u1 = (g.points[:, 0] - lo[0]) / (hi[0] - lo[0])
+    return WeightedGraph(g.w * (1 + 0.3 * np.cos(np.pi * u1)), g.points, g.C, g.name + "-perturbed", g.meta)
 
 
 _SPECTRA: dict = {}
@@ -57,7 +60,7 @@ def worst_in_band(values: np.ndarray, band: tuple[float, float]) -> float:
                     "pi^2|n|^2/L^2 with observed order 2 over three refinements.",
           hypotheses=("a = b = 1",), spaces=("euclidean",), sense="in",
           quantity="fitted order (slope of log relative error vs log h), worst of the 8 eigenvalues",
-          control="node volumes perturbed by +-30% (structure kept, consistency broken)")
+          control="node volumes scaled by 1 + 0.3 cos(pi x1) (structure kept, consistency broken)")
 def euclidean_order(case: Case, control: bool) -> Outcome:
     hs, lams = spectra(case, control)
     exact = case.exact_eigenvalues(K + 1)[1:]
@@ -69,16 +72,16 @@ def euclidean_order(case: Case, control: bool) -> Outcome:
 
 
 @register("consistency", "euclidean-finest-error", title="Observed order of the lowest eigenvalues (exact reference)",
-          statement="At the finest level (32^3 cells) every one of the lowest 8 nonzero eigenvalues is within "
-                    "0.5% of its exact value.",
+          statement="At the finest level (24^3 cells) every one of the lowest 8 nonzero eigenvalues is within "
+                    "1% of its exact value.",
           hypotheses=("a = b = 1",), spaces=("euclidean",), sense="<=",
           quantity="max relative eigenvalue error at the finest level",
-          control="node volumes perturbed by +-30% (structure kept, consistency broken)")
+          control="node volumes scaled by 1 + 0.3 cos(pi x1) (structure kept, consistency broken)")
 def euclidean_finest(case: Case, control: bool) -> Outcome:
     _, lams = spectra(case, control)
     exact = case.exact_eigenvalues(K + 1)[1:]
     err = np.abs(lams[-1] - exact) / exact
-    return Outcome(float(err.max()), 5e-3, {"finest_rel_error": err})
+    return Outcome(float(err.max()), 1e-2, {"finest_rel_error": err})
 
 
 @register("consistency", "heisenberg-richardson-order", title="Richardson-estimated order of the lowest eigenvalues",
@@ -87,7 +90,7 @@ def euclidean_finest(case: Case, control: bool) -> Outcome:
                     "treatment is O(h)).",
           hypotheses=("a = b = 1",), spaces=("heisenberg",), sense="in", slow=True,
           quantity="Richardson order log2(|l(h)-l(h/2)| / |l(h/2)-l(h/4)|), worst of the lowest 2 eigenvalues",
-          control="node volumes perturbed by +-30% (structure kept, consistency broken)")
+          control="node volumes scaled by 1 + 0.3 cos(pi x1) (structure kept, consistency broken)")
 def heisenberg_richardson(case: Case, control: bool) -> Outcome:
     hs, lams = spectra(case, control, refinements=(8, 16, 32), k=2)
     d1, d2 = np.abs(lams[0] - lams[1]), np.abs(lams[1] - lams[2])

@@ -59,13 +59,16 @@ def self_adjoint(case: Case, control: bool) -> Outcome:
 
 
 @register(LABEL, "spectrum", title=TITLE, hypotheses=H, assumptions=("asmp1",), sense="<=",
-          statement="The spectrum of A_a^b is real and nonnegative (full dense spectrum on the check grid).",
+          statement="The spectrum of A_a^b is real and nonnegative (full dense spectrum of the nonsymmetric matrix "
+                    "on the coarsest grid of the space).",
           quantity="max(max |Im lam|, -min Re lam) / max |lam|",
           control="negative two-step couplings (gamma = 0.5): a non-Metzler 'higher-order' stencil")
 def spectrum(case: Case, control: bool) -> Outcome:
+    g = case.grid(case.refinements[0])
+
     def measure(x):
         pa, pb = x
-        op = _op(case, pa, pb)
+        op = assemble(g, pa.realize(g), pb.realize(g))
         A = negative_couplings(op, 0.5).matrix if control else op.matrix
         lam = sla.eigvals(A.toarray())
         scale = np.abs(lam).max()

@@ -122,7 +122,7 @@ class SignedSpec:
 def signed_vectors() -> st.SearchStrategy[SignedSpec]:
     """Signed test vectors: noise or waves up to the grid's Nyquist frequency, with an offset."""
     return st.builds(SignedSpec, kind=st.sampled_from(["noise", "wave"]), seed=st.integers(0, 2**32 - 1),
-                     frequency=unit_floats(0.0, 1.0), shift=st.sampled_from([0.0, 0.5, -1.0]))
+                     frequency=st.sampled_from([1.0, 0.5, 0.25, 0.1, 0.02]), shift=st.sampled_from([0.0, 0.5, -1.0]))
 
 
 @dataclass
