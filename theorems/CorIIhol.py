@@ -51,7 +51,7 @@ def positivity(case: Case, control: bool) -> Outcome:
 
 
 @register(LABEL, "mass", title=TITLE, hypotheses=H, assumptions=("asmp1",), sense="<=",
-          statement="sum_i w_i (T(t) y0)_i = sum_i w_i y0_i: exact exponential step to rounding, implicit Euler to the CG tolerance 1e-13.",
+          statement="sum_i w_i (T(t) y0)_i = sum_i w_i y0_i: exact exponential step to rounding, implicit Euler to the CG tolerance 1e-14.",
           quantity="max relative mass drift over t and steppers",
           control="Dirichlet-like leak on the boundary nodes (rate = max A_ii / 10)")
 def mass(case: Case, control: bool) -> Outcome:

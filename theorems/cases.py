@@ -81,7 +81,39 @@ def _heisenberg_case() -> Case:
                 lambda r: heisenberg_lattice(box, 1.0 / r, edges="two", boundary="drop"), None, 4)
 
 
-CASES: dict[str, Callable[[], Case]] = {"euclidean": _euclidean_case, "heisenberg": _heisenberg_case}
+def _sphere_case() -> Case:
+    """S^2: polar grid about e1 (n rows, 2n columns, polar caps); 16 rows = 450 nodes for the checks."""
+    from repro.grid.manifold_builders import sphere_grid
+
+    sphere = get_space("sphere")
+    from repro.targets import sphere_caps
+
+    def caps_on(g: WeightedGraph) -> np.ndarray:  # the paper's six 30-degree caps, normalized on the grid
+        return sphere_caps().normalize_on(g.w, g.points)
+
+    return Case("sphere", sphere, lambda n: sphere_grid(sphere, n), 16, (8, 16, 32, 64),
+                lambda n: sphere_grid(sphere, n, variant="latitude"),
+                sphere.exact_spectrum, 2,
+                {"weyl": "N(lam) ~ (lam/2) log lam (Grushin-type: rank drops on x1 = 0)", "paper_target": caps_on})
+
+
+def _so3_case() -> Case:
+    """SO(3): Euler-angle grid (n beta-rows, 2n gamma-columns, 2n^2 alpha-nodes); n = 4: 1024 nodes."""
+    from repro.grid.manifold_builders import so3_grid
+    from repro.spaces.so3 import paper_target
+
+    def target_on(g: WeightedGraph) -> np.ndarray:  # c (A11^2 + A22^2 + A33^2), zero at 8 rotations
+        y = paper_target(g.points)
+        return y / g.integrate(y)
+
+    so3 = get_space("so3")
+    return Case("so3", so3, lambda n: so3_grid(so3, n), 4, (4, 6, 8),
+                lambda n: so3_grid(so3, n, variant="meridian"),
+                so3.exact_spectrum, 4, {"paper_target": target_on})
+
+
+CASES: dict[str, Callable[[], Case]] = {"euclidean": _euclidean_case, "heisenberg": _heisenberg_case,
+                                        "sphere": _sphere_case, "so3": _so3_case}
 BOXES = ("euclidean", "heisenberg")
 #: cases of the compact manifolds are added here by their modules (see ``register_case``)
 

@@ -13,7 +13,7 @@ from repro.grid.operator import assemble
 from .cases import Case
 from .controls import negative_couplings
 from .registry import Outcome, register
-from .strategies import coefficients, explore, signed_vectors
+from .strategies import SignedSpec, coefficients, explore, signed_vectors
 
 
 @register("prop:garnh", "kato", title="|f| stays in WH^1: omega(|u|, |u|) <= omega(u, u)",
@@ -28,8 +28,14 @@ def kato(case: Case, control: bool) -> Outcome:
         pa, pb, us = x
         good = assemble(g, pa.realize(g), pb.realize(g))
         op = negative_couplings(good, 0.5) if control else good
-        u = us.realize(g)
-        return (op.form(np.abs(u), np.abs(u)) - op.form(u, u)) / good.form(u, u)
+        # the drawn vector and a fixed battery with the same seed: waves of several frequencies, a hop pattern
+        battery = [us] + [SignedSpec(kind, us.seed, freq, 0.0) for kind, freq in
+                          (("wave", 1.0), ("wave", 0.5), ("wave", 0.25), ("hops", 0.0), ("noise", 0.0))]
+        worst = -np.inf
+        for spec in battery:
+            u = spec.realize(g)
+            worst = max(worst, (op.form(np.abs(u), np.abs(u)) - op.form(u, u)) / good.form(u, u))
+        return worst
 
-    ex = explore(st.tuples(coefficients(), coefficients(), signed_vectors()), measure, examples=20)
+    ex = explore(st.tuples(coefficients(), coefficients(), signed_vectors()), measure, examples=8)
     return Outcome(ex.worst, 1e-12, {"worst_example": repr(ex.example)})

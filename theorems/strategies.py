@@ -36,7 +36,7 @@ class DensitySpec:
     def realize(self, graph: WeightedGraph) -> np.ndarray:
         u = _unit(graph.points)
         rng = np.random.default_rng(self.seed)
-        c = np.asarray(self.center[: u.shape[1]])
+        c = np.resize(np.asarray(self.center), u.shape[1])
         r2 = np.sum((u - c) ** 2, axis=1)
         if self.kind == "corner":
             corner = np.round(c)  # the box corner nearest the centre
@@ -101,7 +101,8 @@ def coefficients(lo: float = 0.2, hi: float = 5.0) -> st.SearchStrategy[Coeffici
 
 @dataclass(frozen=True)
 class SignedSpec:
-    """A signed test vector: white noise, or a plane wave of drawn direction and frequency."""
+    """A signed test vector: white noise, a plane wave of drawn direction and frequency, or a
+    period-4 sign pattern in the graph's hop distance (opposite signs two edges apart)."""
 
     kind: str
     seed: int
@@ -112,6 +113,12 @@ class SignedSpec:
         rng = np.random.default_rng(self.seed)
         if self.kind == "noise":
             return rng.standard_normal(graph.n) + self.shift
+        if self.kind == "hops":  # sign pattern + - - + + - - + in the hop distance from a random node
+            from scipy.sparse.csgraph import shortest_path
+
+            hops = shortest_path(graph.C, directed=False, unweighted=True, indices=int(rng.integers(graph.n)))
+            hops = np.where(np.isfinite(hops), hops, 0.0)
+            return np.sign(np.cos(np.pi * hops / 2 + np.pi / 4)) * (1.0 + rng.random(graph.n)) + self.shift
         u = _unit(graph.points)
         direction = rng.standard_normal(u.shape[1])
         direction /= np.linalg.norm(direction)
@@ -121,7 +128,7 @@ class SignedSpec:
 
 def signed_vectors() -> st.SearchStrategy[SignedSpec]:
     """Signed test vectors: noise or waves up to the grid's Nyquist frequency, with an offset."""
-    return st.builds(SignedSpec, kind=st.sampled_from(["noise", "wave"]), seed=st.integers(0, 2**32 - 1),
+    return st.builds(SignedSpec, kind=st.sampled_from(["noise", "wave", "hops"]), seed=st.integers(0, 2**32 - 1),
                      frequency=st.sampled_from([1.0, 0.5, 0.25, 0.1, 0.02]), shift=st.sampled_from([0.0, 0.5, -1.0]))
 
 

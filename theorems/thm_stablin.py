@@ -15,7 +15,6 @@ from repro.feedback import LAWS, pair
 from repro.grid.operator import assemble
 from repro.grid.spectrum import low_spectrum
 from repro.grid.stepping import exp_step
-from repro.targets import UnionTarget
 
 from .cases import Case
 from .registry import Outcome, register
@@ -29,13 +28,19 @@ CLASS_LO = 0.2
 
 
 def two_ball_target(case: Case, floor: float) -> np.ndarray:
-    """f = c (1_{B1} + 1_{B2} + floor) on the grid: two disjoint balls (in unit coordinates)."""
+    """f = c (1_{B1} + 1_{B2} + floor) with two disjoint graph balls (in hop distance) around two
+    far-apart nodes p, q, of radius a quarter of d(p, q): intrinsic to any grid."""
+    from scipy.sparse.csgraph import shortest_path
+
     g = case.graph
-    lo, hi = g.points.min(axis=0), g.points.max(axis=0)
-    u = (g.points - lo) / np.where(hi > lo, hi - lo, 1.0)
-    d = u.shape[1]
-    t = UnionTarget(((0.25,) * d, (0.75,) * d), 0.22, floor, 1.0)
-    return t.normalize_on(g.w, u)
+    d0 = shortest_path(g.C, directed=False, unweighted=True, indices=0)
+    p = int(np.argmax(d0))
+    dp = shortest_path(g.C, directed=False, unweighted=True, indices=p)
+    q = int(np.argmax(dp))
+    dq = shortest_path(g.C, directed=False, unweighted=True, indices=q)
+    r = dp[q] / 4.0
+    y = ((dp <= r) | (dq <= r)).astype(float) + floor
+    return y / g.integrate(y)
 
 
 def gap_of(op) -> float:

@@ -47,7 +47,8 @@ def low_spectrum(op: GeneratorA, k: int = 8, method: str = "auto", tol: float = 
     elif method == "shift-invert":
         sigma = -1e-3 * float(np.median(S.diagonal()))
         v0 = np.sqrt(m) * (1.0 + 0.1 * np.cos(np.arange(n)))  # fixed start: reproducible results
-        vals, vecs = spla.eigsh(S, k=k, sigma=sigma, which="LM", tol=tol, v0=v0)
+        extra = min(n - 1, k + 6) - k  # a cluster cut by k can lose copies; compute past it
+        vals, vecs = spla.eigsh(S, k=k + extra, sigma=sigma, which="LM", tol=tol, v0=v0)
     else:
         import pyamg
 
@@ -62,7 +63,7 @@ def low_spectrum(op: GeneratorA, k: int = 8, method: str = "auto", tol: float = 
         X[:, 0] = np.sqrt(m) / np.linalg.norm(np.sqrt(m))
         vals, vecs = spla.lobpcg(S, X, M=ml.aspreconditioner(), largest=False, tol=tol, maxiter=2000)
         vals, vecs = vals[:k], vecs[:, :k]
-    order = np.argsort(vals)
+    order = np.argsort(vals)[:k]
     vals, vecs = vals[order], vecs[:, order]
     phi = (vecs * s[:, None]) / op.a[:, None]  # psi = M^{-1/2} v, phi = psi / a
     norms = np.sqrt(np.einsum("i,ik,ik->k", op.graph.w * op.a, phi, phi))

@@ -8,7 +8,7 @@
 * ``ImplicitEuler`` solves (I + dt A) y^{n+1} = y^n.  With z = a y this is the SPD system
   (W/a + dt L) z = W y^n, solved by preconditioned CG (Jacobi or smoothed-aggregation AMG):
   no dense or LU route, so it scales to 10^6 nodes.  I + dt A is an M-matrix, hence positive;
-  mass is kept to the solver's tolerance (rtol 1e-13 by default).
+  mass is kept to the solver's tolerance (rtol 1e-14 by default).
 """
 
 from __future__ import annotations
@@ -91,7 +91,7 @@ class ImplicitEuler:
     op: GeneratorA
     dt: float
     solver: str = "cg"
-    rtol: float = 1e-13
+    rtol: float = 1e-14
     maxiter: int = 10_000
     iterations: list[int] = field(default_factory=list)
 

@@ -7,6 +7,8 @@ from typing import Callable
 from ..errors import require_choice
 from .base import HypothesisStatus, Space
 from .boxes import CoordinateBox, EuclideanBox, HeisenbergBox
+from .so3 import SO3
+from .sphere import Sphere
 
 #: Factories of the default instance of each named space (the ones the checks run on).
 SPACES: dict[str, Callable[[], Space]] = {
@@ -26,4 +28,7 @@ def get_space(name: str) -> Space:
     return SPACES[name]()
 
 
-__all__ = ["Space", "HypothesisStatus", "CoordinateBox", "EuclideanBox", "HeisenbergBox", "SPACES", "get_space", "register_space"]
+register_space("sphere", Sphere)
+register_space("so3", SO3)
+
+__all__ = ["Sphere", "SO3", "Space", "HypothesisStatus", "CoordinateBox", "EuclideanBox", "HeisenbergBox", "SPACES", "get_space", "register_space"]
