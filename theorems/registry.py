@@ -109,6 +109,8 @@ def register(label: str, part: str, *, title: str, statement: str, hypotheses: t
 
 
 def _clean(x):
+    if isinstance(x, np.bool_):
+        return bool(x)
     if isinstance(x, (np.floating, np.integer)):
         return x.item()
     if isinstance(x, np.ndarray):

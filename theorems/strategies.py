@@ -11,7 +11,7 @@ from dataclasses import dataclass
 from typing import Any, Callable
 
 import numpy as np
-from hypothesis import Phase, given, settings, target
+from hypothesis import Phase, example, given, settings, target
 from hypothesis import strategies as st
 
 from repro.grid.graph import WeightedGraph
@@ -139,10 +139,14 @@ class Exploration:
     values: list[float]
 
 
-def explore(strategy: st.SearchStrategy, fn: Callable[[Any], float], *, examples: int, sense: str = "<=") -> Exploration:
+def explore(strategy: st.SearchStrategy, fn: Callable[[Any], float], *, examples: int, sense: str = "<=",
+            explicit: tuple = ()) -> Exploration:
     """Run ``fn`` on hypothesis-drawn examples and return the worst value for ``sense``.
 
     ``hypothesis.target`` steers the search toward the worst case; the profile sets the scale.
+    ``explicit`` examples (values of the strategy) always run first, before the drawn ones: a
+    negative control passes the counterexample that exhibits its defect, so that being caught
+    never depends on the draws.
     """
     seen: list[tuple[float, Any]] = []
 
@@ -157,6 +161,8 @@ def explore(strategy: st.SearchStrategy, fn: Callable[[Any], float], *, examples
         seen.append((v, x))
         target(v if sense == "<=" else -v)
 
+    for x in reversed(explicit):
+        _run = example(x)(_run)
     _run()
     worst = max(seen, key=lambda p: p[0]) if sense == "<=" else min(seen, key=lambda p: p[0])
     return Exploration(worst[0], worst[1], [v for v, _ in seen])
