@@ -30,6 +30,20 @@ def divergence(X: sp.Matrix, coords: Sequence[sp.Symbol], density: sp.Expr = sp.
     return sp.simplify(sum(sp.diff(density * X[k], coords[k]) for k in range(len(coords))) / density)
 
 
+def adjoint_field(X: sp.Matrix, g: sp.Expr, coords: Sequence[sp.Symbol]) -> sp.Expr:
+    """X^* g = -div(g X) = -(X g + g div X), the formal adjoint for Lebesgue measure."""
+    divX = sum(sp.diff(X[k], coords[k]) for k in range(len(coords)))
+    return -apply_field(X, g, coords) - g * divX
+
+
+def forward_operator(fields: Sequence[sp.Matrix], coords: Sequence[sp.Symbol], y: sp.Expr, v: sp.Expr,
+                     us: Sequence[sp.Expr]) -> sp.Expr:
+    """L* y = sum_i X_i^*(v X_i^*(v y)) + X_i^*(u_i y): the forward operator of the Stratonovich SDE
+    with generator L = sum_i (v X_i)^2 + u_i X_i (eqs. SDEhol, Mainsys1hol)."""
+    return sum(adjoint_field(X, v * adjoint_field(X, v * y, coords), coords) + adjoint_field(X, u * y, coords)
+               for X, u in zip(fields, us))
+
+
 def lie_algebra(fields: Sequence[sp.Matrix], coords: Sequence[sp.Symbol], depth: int = 1) -> list[sp.Matrix]:
     """V^0 ∪ ... ∪ V^depth: the fields and their iterated brackets up to ``depth``."""
     layers = [list(fields)]

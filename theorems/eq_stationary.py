@@ -14,7 +14,7 @@ from hypothesis import strategies as st
 
 from repro.feedback import LAWS, pair
 from repro.grid.operator import assemble
-from repro.lie import apply_field
+from repro.lie import apply_field, forward_operator
 
 from .cases import BOXES, Case
 from .registry import Outcome, register
@@ -29,16 +29,7 @@ def _fields(case: Case, control: bool):
     return fields, space.coords
 
 
-def adjoint_field(X, g, coords):
-    """X^* g = -div(g X) = -(X g + g div X), the formal adjoint for Lebesgue measure."""
-    divX = sum(sp.diff(X[k], coords[k]) for k in range(len(coords)))
-    return -apply_field(X, g, coords) - g * divX
-
-
-def forward(fields, coords, y, v, us):
-    """L* y = sum_i X_i^*(v X_i^*(v y)) + X_i^*(u_i y): the adjoint of L = sum (v X_i)^2 + u_i X_i."""
-    return sum(adjoint_field(X, v * adjoint_field(X, v * y, coords), coords) + adjoint_field(X, u * y, coords)
-               for X, u in zip(fields, us))
+forward = forward_operator
 
 
 @register("eq:Mainsys1hol2", "stationary-symbolic", title="f is stationary under u_i = X_i f / f, v_i = 1",

@@ -55,36 +55,12 @@ def projection() -> dict:
             "min(u,1) == (u+1)/2 - |u-1|/2": bool(np.allclose(correct, np.minimum(u, 1.0)))}
 
 
-@erratum("E-ito-stratonovich", location="l.172, l.221-226", title="Which reading of v_i = 1/f makes f stationary",
-         claim="u_i = 0, v_i = 1/f gives the operator div(a grad_H(a .)) (Stratonovich); the earlier Ito version gave "
-               "div(grad_H(a .)).",
-         finding="Correct for Stratonovich noise: the forward operator sum X_i(v X_i(v y)) annihilates f. Under the Ito "
-                 "reading the forward operator is sum X_i^2 (v^2 y) (Brockett fields have nabla_X X = 0), whose "
-                 "equilibrium is proportional to 1/v^2 = f^2, not f; the Ito form div(grad_H(a .)) needs v = a^{1/2}. "
-                 "Status: fine as stated, recorded because the text compares the two without giving the Ito gain.",
-         status="fine")
-def ito_vs_stratonovich() -> dict:
-    x1, x2, x3 = sp.symbols("x1:4", real=True)
-    coords = (x1, x2, x3)
-    from ..lie import apply_field
-
-    X = [sp.Matrix([1, 0, -x2]), sp.Matrix([0, 1, x1])]
-    f = sp.exp(sp.Function("g")(*coords))
-    v = 1 / f
-    strat = sum(apply_field(Xi, v * apply_field(Xi, v * f, coords), coords) for Xi in X)
-    ito = sum(apply_field(Xi, apply_field(Xi, v**2 * f, coords), coords) for Xi in X)
-    ito_f2 = sum(apply_field(Xi, apply_field(Xi, v**2 * f**2, coords), coords) for Xi in X)
-    return {"Stratonovich forward operator at y = f": str(sp.simplify(strat)),
-            "Ito forward operator at y = f is zero": bool(sp.simplify(ito) == 0),
-            "Ito forward operator at y = f^2": str(sp.simplify(ito_f2))}
-
-
 @erratum("E-g-vs-f", location="l.207, l.216", title="The drift law is written with g instead of f",
          claim="u_i = X_i g / g and the stationarity display uses g.",
          finding="g is never defined; the law is u_i = X_i f / f (eq. Mainsys1hol2 uses f), and the display should read "
                  "sum X_i^2 f - div(grad_H f) = 0.")
 def g_vs_f() -> dict:
-    from theorems.eq_stationary import forward
+    from ..lie import forward_operator as forward
 
     x1, x2, x3 = sp.symbols("x1:4", real=True)
     coords = (x1, x2, x3)

@@ -1,0 +1,406 @@
+"""Targets f and the feedback coefficients (u, v) of eq. (SDEhol) in compiled form.
+
+For a target f > 0 the particle controls of a feedback law (``repro.feedback``) are, with
+a = 1/f and a diffusion scale D,
+
+    v = D sqrt(a b),   u_i = D^2 (a X_i b - b X_i a) / 2,
+
+so that the forward operator of the Stratonovich SDE is -D^2 A_a^b (eq. Mainsysan).  Section V
+uses b = a: u = 0, v = D a = D / y^d.  The law ``"ito"`` (b = 1) and ``"drift"`` (b = 1/a)
+need X_i a and are available for smooth targets only.
+
+Targets (``CompiledTarget``) are arrays a numba kernel can evaluate:
+
+* ``uniform()``: f = 1 (a = b = 1);
+* a :class:`repro.targets.UnionTarget` of disjoint balls with a floor > 0 (the Brockett target
+  of Section V): piecewise constant; a coarse cell table lists the balls meeting each cell so
+  that one evaluation tests at most a few balls;
+* :class:`CosineTarget`: f = (1 + alpha prod_k cos(pi n_k (x_k - lo_k) / L_k)) / |Omega|, smooth
+  and bounded below, with its exact gradient;
+* on S^2 a UnionTarget of caps with a floor (piecewise constant), on SO(3) the diagonal target
+  :class:`So3DiagonalTarget` f = c (A_11^2 + A_22^2 + A_33^2 + floor) (the Section V target
+  with a floor that keeps it bounded below).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from math import pi
+
+import numba as nb
+import numpy as np
+
+from ..errors import ReproInputError, as_float_array, require_choice, require_positive_scalar
+from ..feedback import LAWS
+from ..targets import UnionTarget
+
+KIND_CONSTANT, KIND_BALLS, KIND_COSINE, KIND_CAPS, KIND_SO3DIAG = 0, 1, 2, 3, 4
+LAW_CODES = {"diffusion": 0, "ito": 1, "drift": 2}
+assert set(LAW_CODES) == set(LAWS)
+
+
+@dataclass(frozen=True)
+class CosineTarget:
+    """f(x) = (1 + alpha prod_k cos(pi n_k (x_k - lo_k) / L_k)) / |Omega| on the box [lo, hi].
+
+    A smooth density bounded below by (1 - |alpha|) / |Omega|; it integrates to 1 on the box when
+    some n_k >= 1 (each cosine factor with n_k >= 1 integrates to 0).
+    """
+
+    lo: tuple[float, ...]
+    hi: tuple[float, ...]
+    alpha: float = 0.5
+    modes: tuple[int, ...] = (1, 0, 0)
+
+    def __post_init__(self) -> None:
+        lo = as_float_array("target box lower corner", self.lo)
+        hi = as_float_array("target box upper corner", self.hi)
+        if lo.shape != hi.shape or lo.ndim != 1 or np.any(hi <= lo):
+            raise ReproInputError(f"target box needs hi > lo of equal length; got lo={self.lo}, hi={self.hi}")
+        if len(self.modes) != lo.size or any(int(n) != n or n < 0 for n in self.modes) or not any(self.modes):
+            raise ReproInputError(f"modes must be {lo.size} integers >= 0, not all zero; got {self.modes}")
+        if not abs(float(self.alpha)) < 1.0:
+            raise ReproInputError(f"alpha must satisfy |alpha| < 1 (f bounded below); got {self.alpha}")
+        object.__setattr__(self, "lo", tuple(float(v) for v in lo))
+        object.__setattr__(self, "hi", tuple(float(v) for v in hi))
+        object.__setattr__(self, "modes", tuple(int(n) for n in self.modes))
+
+    @property
+    def volume(self) -> float:
+        return float(np.prod(np.asarray(self.hi) - np.asarray(self.lo)))
+
+    def _phases(self, x: np.ndarray) -> np.ndarray:
+        L = np.asarray(self.hi) - np.asarray(self.lo)
+        return pi * np.asarray(self.modes) * (np.atleast_2d(x) - np.asarray(self.lo)) / L
+
+    def __call__(self, x: np.ndarray) -> np.ndarray:
+        return (1.0 + self.alpha * np.prod(np.cos(self._phases(x)), axis=1)) / self.volume
+
+    def gradient(self, x: np.ndarray) -> np.ndarray:
+        th = self._phases(x)
+        L = np.asarray(self.hi) - np.asarray(self.lo)
+        k = pi * np.asarray(self.modes) / L
+        cos, sin = np.cos(th), np.sin(th)
+        out = np.empty_like(th)
+        for j in range(th.shape[1]):
+            others = np.prod(np.delete(cos, j, axis=1), axis=1)
+            out[:, j] = -self.alpha * k[j] * sin[:, j] * others
+        return out / self.volume
+
+
+@dataclass(frozen=True, eq=False)
+class CompiledTarget:
+    """A target in arrays: ``kind``, float ``params``, ball ``centers`` and the cell table ``lut``."""
+
+    kind: int
+    params: np.ndarray
+    centers: np.ndarray
+    lut: np.ndarray
+    source: object = None
+    name: str = "target"
+    meta: dict = field(default_factory=dict)
+
+    @property
+    def piecewise_constant(self) -> bool:
+        return self.kind in (KIND_CONSTANT, KIND_BALLS, KIND_CAPS)
+
+    @property
+    def smooth(self) -> bool:
+        return self.kind in (KIND_CONSTANT, KIND_COSINE, KIND_SO3DIAG)
+
+    def density(self, x: np.ndarray) -> np.ndarray:
+        """f at points (numpy), the same function the kernels evaluate (normalized when the source is)."""
+        x = np.atleast_2d(np.asarray(x, dtype=np.float64))
+        if self.kind == KIND_CONSTANT:
+            return np.ones(len(x))
+        return np.asarray(self.source(x), dtype=np.float64)
+
+
+@dataclass(frozen=True)
+class So3DiagonalTarget:
+    """f(A) = (A_11^2 + A_22^2 + A_33^2 + floor) / (1 + floor) for normalized Haar measure on SO(3).
+
+    E[A_ii^2] = 1/3 under Haar measure, so f integrates to 1; floor = 0 is the paper's target,
+    which vanishes at the rotations by 120 degrees about (+-1, +-1, +-1)/sqrt 3.
+    """
+
+    floor: float = 0.1
+
+    def __post_init__(self) -> None:
+        if not float(self.floor) >= 0:
+            raise ReproInputError(f"the floor must be >= 0; got {self.floor}")
+
+    def __call__(self, x: np.ndarray) -> np.ndarray:
+        A = np.atleast_2d(np.asarray(x, dtype=np.float64)).reshape(-1, 9)
+        return (A[:, 0] ** 2 + A[:, 4] ** 2 + A[:, 8] ** 2 + self.floor) / (1.0 + self.floor)
+
+
+def uniform(dim: int = 3) -> CompiledTarget:
+    """f = 1: the coefficients a = b = 1."""
+    return CompiledTarget(KIND_CONSTANT, np.zeros(1), np.zeros((0, dim)), np.zeros((1, 1), np.int32), None, "uniform")
+
+
+def _ball_table(centers: np.ndarray, radius: float, lo: np.ndarray, hi: np.ndarray):
+    """Cells of side ~ radius over [lo, hi]; row = (count, ball indices...)."""
+    n = np.maximum(1, np.ceil((hi - lo) / radius).astype(np.int64))
+    h = (hi - lo) / n
+    cells = []
+    for idx in np.ndindex(*n):
+        clo = lo + np.asarray(idx) * h
+        chi = clo + h
+        nearest = np.clip(centers, clo, chi)
+        d2 = np.sum((nearest - centers) ** 2, axis=1)
+        cells.append(np.flatnonzero(d2 < radius**2 * (1 + 1e-12)))
+    K = max(1, max(len(c) for c in cells))
+    lut = np.full((len(cells), K + 1), -1, dtype=np.int32)
+    for i, c in enumerate(cells):
+        lut[i, 0] = len(c)
+        lut[i, 1 : 1 + len(c)] = c
+    return lut, n, h
+
+
+def compile_target(target, lo=None, hi=None) -> CompiledTarget:
+    """The compiled form of ``target``: None (f = 1), a UnionTarget of balls, or a CosineTarget.
+
+    ``lo``/``hi`` (the box) size the cell table of a ball target.
+    """
+    if target is None or (isinstance(target, str) and target == "uniform"):
+        return uniform(3 if lo is None else len(lo))
+    if isinstance(target, CompiledTarget):
+        return target
+    if isinstance(target, CosineTarget):
+        d = len(target.lo)
+        if d != 3:
+            raise ReproInputError(f"the particle steppers work on 3-d boxes; the cosine target has {d} coordinates")
+        L = np.asarray(target.hi) - np.asarray(target.lo)
+        params = np.concatenate([[target.alpha, 1.0 / target.volume], np.asarray(target.modes, float) * pi / L,
+                                 np.asarray(target.lo)])
+        return CompiledTarget(KIND_COSINE, params, np.zeros((0, d)), np.zeros((1, 1), np.int32), target, "cosine",
+                              {"alpha": target.alpha, "modes": target.modes})
+    if isinstance(target, So3DiagonalTarget):
+        if not target.floor > 0:
+            raise ReproInputError("the SDE needs a target bounded below (v = D / y^d); give the SO(3) target a floor > 0")
+        return CompiledTarget(KIND_SO3DIAG, np.array([1.0 / (1.0 + target.floor), target.floor]), np.zeros((0, 9)),
+                              np.zeros((1, 1), np.int32), target, "so3-diagonal", {"floor": target.floor})
+    if isinstance(target, UnionTarget) and target.kind == "cap":
+        if not target.floor > 0:
+            raise ReproInputError("the SDE needs a target bounded below (v = D / y^d); give the cap target a floor > 0")
+        C = np.asarray(target.centers, dtype=np.float64)
+        cosR = np.cos(target.radius)
+        if np.any((C @ C.T - np.eye(len(C)) * 10) > np.cos(2 * target.radius) + 1e-12):
+            raise ReproInputError("the caps of the target overlap; the piecewise-constant stepper needs disjoint caps")
+        return CompiledTarget(KIND_CAPS, np.array([target.c, target.floor, cosR]), C, np.zeros((1, 1), np.int32), target,
+                              "caps", {"radius": target.radius, "floor": target.floor, "c": target.c, "caps": len(C)})
+    if isinstance(target, UnionTarget):
+        if not target.floor > 0:
+            raise ReproInputError("the SDE needs a target bounded below (v = D / y^d); give the ball target a floor > 0")
+        C = np.asarray(target.centers, dtype=np.float64)
+        R = float(target.radius)
+        dist = np.sqrt(((C[:, None, :] - C[None, :, :]) ** 2).sum(axis=2)) + np.eye(len(C)) * 1e300
+        if dist.min() < 2 * R:
+            raise ReproInputError("the balls of the target overlap; the piecewise-constant stepper needs disjoint balls")
+        if lo is None or hi is None:
+            lo = C.min(axis=0) - R
+            hi = C.max(axis=0) + R
+        lo_a, hi_a = np.asarray(lo, float), np.asarray(hi, float)
+        if C.shape[1] != 3 or lo_a.size != 3:
+            raise ReproInputError("the particle steppers work on 3-d boxes; the ball target must be 3-d")
+        lut, n, h = _ball_table(C, R, lo_a, hi_a)
+        params = np.array([target.c, target.floor, R, *lo_a, *h, *n.astype(float)])
+        return CompiledTarget(KIND_BALLS, params, C, lut, target, "balls",
+                              {"radius": R, "floor": target.floor, "c": target.c, "balls": len(C)})
+    raise ReproInputError(f"unknown target type {type(target).__name__}; use None, a UnionTarget of balls or a CosineTarget")
+
+
+def sample(target, space, rng: np.random.Generator, n: int) -> np.ndarray:
+    """n i.i.d. points from the normalized target on ``space`` (None: the uniform law).
+
+    Balls: the exact mixture (a ball with probability c |B|, uniform inside; else uniform
+    outside all balls by rejection).  Other targets: rejection from the uniform law.
+    """
+    from ..errors import require_count
+
+    n = require_count("number of points", n)
+    if target is None:
+        return space.sample_uniform(rng, n)
+    if isinstance(target, UnionTarget) and target.kind == "ball":
+        C = np.asarray(target.centers, float)
+        p_in = target.c * target.support_volume
+        k = rng.binomial(n, min(p_in, 1.0))
+        which = rng.integers(len(C), size=k)
+        g = rng.standard_normal((k, C.shape[1]))
+        g /= np.linalg.norm(g, axis=1, keepdims=True)
+        inside = C[which] + g * target.radius * rng.random(k)[:, None] ** (1.0 / C.shape[1])
+        out = [inside]
+        need = n - k
+        while need > 0:
+            cand = space.sample_uniform(rng, max(2 * need, 64))
+            cand = cand[target.indicator(cand) == 0][:need]
+            out.append(cand)
+            need -= len(cand)
+        pts = np.concatenate(out)
+        return pts[rng.permutation(n)]
+    f = target if callable(target) else None
+    if f is None:
+        raise ReproInputError(f"cannot sample a target of type {type(target).__name__}")
+    probe = f(space.sample_uniform(rng, 20000))
+    bound = 1.25 * float(probe.max())
+    if isinstance(target, CosineTarget):
+        bound = (1.0 + abs(target.alpha)) / target.volume
+    elif isinstance(target, So3DiagonalTarget):
+        bound = (3.0 + target.floor) / (1.0 + target.floor)
+    out, need = [], n
+    while need > 0:
+        cand = space.sample_uniform(rng, max(2 * need, 256))
+        keep = rng.random(len(cand)) * bound < f(cand)
+        out.append(cand[keep][:need])
+        need -= len(out[-1])
+    return np.concatenate(out)
+
+
+def law_code(law: str, target: CompiledTarget) -> int:
+    require_choice("feedback law", law, LAWS)
+    if law != "diffusion" and target.piecewise_constant and target.kind != KIND_CONSTANT:
+        raise ReproInputError(f"the {law!r} law needs X_i a, which a piecewise-constant target does not have; "
+                              "use law='diffusion' (b = a: u = 0, v = D / y^d)")
+    return LAW_CODES[law]
+
+
+# ---------------------------------------------------------------- compiled evaluation ---
+
+@nb.njit(cache=True, inline="always")
+def ball_index3(params, centers, lut, x0, x1, x2):
+    """Index of the ball containing (x0, x1, x2), or -1 (balls are disjoint; 3-d boxes)."""
+    R2 = params[2] * params[2]
+    j0 = int(np.floor((x0 - params[3]) / params[6]))
+    j1 = int(np.floor((x1 - params[4]) / params[7]))
+    j2 = int(np.floor((x2 - params[5]) / params[8]))
+    n0, n1, n2 = int(params[9]), int(params[10]), int(params[11])
+    if 0 <= j0 < n0 and 0 <= j1 < n1 and 0 <= j2 < n2:
+        cell = (j0 * n1 + j1) * n2 + j2
+        for q in range(lut[cell, 0]):
+            b = lut[cell, 1 + q]
+            t0 = x0 - centers[b, 0]
+            t1 = x1 - centers[b, 1]
+            t2 = x2 - centers[b, 2]
+            if t0 * t0 + t1 * t1 + t2 * t2 < R2:
+                return b
+        return -1
+    for b in range(centers.shape[0]):
+        t0 = x0 - centers[b, 0]
+        t1 = x1 - centers[b, 1]
+        t2 = x2 - centers[b, 2]
+        if t0 * t0 + t1 * t1 + t2 * t2 < R2:
+            return b
+    return -1
+
+
+@nb.njit(cache=True)
+def ball_index(params, centers, lut, x):
+    return ball_index3(params, centers, lut, x[0], x[1], x[2])
+
+
+@nb.njit(cache=True, inline="always")
+def f3(kind, params, centers, lut, x0, x1, x2):
+    """The target f at a point of a 3-d box (kinds constant, balls, cosine)."""
+    if kind == 0:
+        return 1.0
+    if kind == 1:
+        if ball_index3(params, centers, lut, x0, x1, x2) >= 0:
+            return params[0] * (1.0 + params[1])
+        return params[0] * params[1]
+    p = 1.0
+    if params[2] != 0.0:
+        p *= np.cos(params[2] * (x0 - params[5]))
+    if params[3] != 0.0:
+        p *= np.cos(params[3] * (x1 - params[6]))
+    if params[4] != 0.0:
+        p *= np.cos(params[4] * (x2 - params[7]))
+    return params[1] * (1.0 + params[0] * p)
+
+
+@nb.njit(cache=True)
+def f_value(kind, params, centers, lut, x):
+    """The target f at x (boxes: 3 coordinates; S^2: 3; SO(3): 9 flat entries)."""
+    if kind == 3:
+        for b in range(centers.shape[0]):
+            if x[0] * centers[b, 0] + x[1] * centers[b, 1] + x[2] * centers[b, 2] >= params[2]:
+                return params[0] * (1.0 + params[1])
+        return params[0] * params[1]
+    if kind == 4:
+        return params[0] * (x[0] * x[0] + x[4] * x[4] + x[8] * x[8] + params[1])
+    return f3(kind, params, centers, lut, x[0], x[1], x[2])
+
+
+@nb.njit(cache=True)
+def f_gradient(kind, params, x, out):
+    """grad f at x into ``out`` (zero for piecewise-constant targets)."""
+    d = x.shape[0]
+    for k in range(d):
+        out[k] = 0.0
+    if kind == 4:
+        out[0] = 2.0 * params[0] * x[0]
+        out[4] = 2.0 * params[0] * x[4]
+        out[8] = 2.0 * params[0] * x[8]
+        return
+    if kind != 2:
+        return
+    d = 3
+    for j in range(d):
+        g = -params[0] * params[1] * params[2 + j] * np.sin(params[2 + j] * (x[j] - params[2 + d + j]))
+        for k in range(d):
+            if k != j:
+                g *= np.cos(params[2 + k] * (x[k] - params[2 + d + k]))
+        out[j] = g
+
+
+@nb.njit(cache=True, inline="always")
+def v_of_f(law, D, f):
+    """v = D sqrt(a b) with a = 1/f: D/f (b = a), D/sqrt(f) (b = 1), D (b = 1/a)."""
+    if law == 0:
+        return D / f
+    if law == 1:
+        return D / np.sqrt(f)
+    return D
+
+
+@nb.njit(cache=True, inline="always")
+def dv_df(law, D, f):
+    """dv/df for the law (used for X_i v = v'(f) X_i f)."""
+    if law == 0:
+        return -D / (f * f)
+    if law == 1:
+        return -0.5 * D / (f * np.sqrt(f))
+    return 0.0
+
+
+@nb.njit(cache=True, inline="always")
+def u_factor(law, D, f):
+    """u_i = u_factor * X_i f: 0 (b = a), D^2 / (2 f^2) (b = 1), D^2 / f (b = 1/a)."""
+    if law == 0:
+        return 0.0
+    if law == 1:
+        return 0.5 * D * D / (f * f)
+    return D * D / f
+
+
+def controls_numpy(law: str, D: float, target: CompiledTarget, fields, x: np.ndarray):
+    """(u (m, n), v (n,)) at points x by the formulas above, in numpy (for tests and baselines)."""
+    D = require_positive_scalar("diffusion scale D", D)
+    code = law_code(law, target)
+    x = np.atleast_2d(x)
+    f = target.density(x)
+    v = np.array([v_of_f(code, D, fi) for fi in f])
+    if target.kind in (KIND_COSINE, KIND_SO3DIAG):
+        grad = np.zeros_like(x)
+        for i in range(len(x)):
+            f_gradient(target.kind, target.params, x[i], grad[i])
+        Xf = np.einsum("mnd,nd->mn", fields(x), grad)
+    else:
+        Xf = np.zeros((fields(x).shape[0], len(x)))
+    u = np.array([u_factor(code, D, fi) for fi in f])[None, :] * Xf
+    return u, v
+
+
+__all__ = ["CosineTarget", "So3DiagonalTarget", "CompiledTarget", "compile_target", "uniform", "sample", "law_code", "controls_numpy",
+           "KIND_CONSTANT", "KIND_BALLS", "KIND_COSINE", "KIND_CAPS", "KIND_SO3DIAG", "f3", "f_value", "ball_index3"]

@@ -1,0 +1,369 @@
+"""Ensemble summaries: histograms on the grid cells, the L1 estimator, its sampling floor, chi^2.
+
+* :class:`GridCells` bins agents into the cells of a grid graph (cell-centred Euclidean grids and
+  the Heisenberg lattice boxes): nodes lie on columns over an x_1 x x_2 (x ...) tiling, each
+  column is cut at the midpoints between its nodes and its end cells reach the box faces.  The
+  construction checks that these cells have exactly the node volumes w_i.
+* The L1 estimator of an ensemble against a target with cell masses p_i is
+  sum_i |n_i / N - p_i| (= sum_i w_i |y^_i - y_i| with y^_i = n_i / (N w_i)).
+* The *sampling floor* is the value of the same estimator for N i.i.d. draws from the target:
+  its mean sum_i E|n_i - N p_i| / N is exact (de Moivre's formula for the binomial mean absolute
+  deviation); its spread comes from multinomial draws.
+"""
+
+from __future__ import annotations
+
+from contextlib import contextmanager
+from dataclasses import dataclass
+from math import lgamma
+
+import numba as nb
+import numpy as np
+from scipy import integrate, stats as sps_stats
+
+from ..errors import ReproInputError, as_float_array, require_count
+from ..grid.graph import WeightedGraph
+
+#: runs with at least this many agent-steps show a progress bar unless told otherwise
+PROGRESS_THRESHOLD = 2_000_000_000
+
+
+@contextmanager
+def progress_bar(total: int, desc: str, show: bool | None = None):
+    """A tqdm bar for long runs (``show=None``: only above PROGRESS_THRESHOLD units)."""
+    from tqdm import tqdm
+
+    show = (total >= PROGRESS_THRESHOLD) if show is None else bool(show)
+    bar = tqdm(total=int(total), desc=desc, disable=not show, unit_scale=True, leave=False, mininterval=1.0)
+    try:
+        yield bar
+    finally:
+        bar.close()
+
+
+@nb.njit(cache=True)
+def _bin(points, edges1, edges2, ncol2, col_off, col_edges, node_of):
+    n = points.shape[0]
+    out = np.empty(n, np.int64)
+    for p in range(n):
+        i = np.searchsorted(edges1, points[p, 0], side="right") - 1
+        j = np.searchsorted(edges2, points[p, 1], side="right") - 1
+        i = min(max(i, 0), edges1.shape[0] - 2)
+        j = min(max(j, 0), edges2.shape[0] - 2)
+        col = i * ncol2 + j
+        lo = col_off[col]
+        hi = col_off[col + 1]  # edges lo..hi (hi - lo cells)
+        e = col_edges[lo + col: hi + col + 1]
+        k = np.searchsorted(e, points[p, 2], side="right") - 1
+        k = min(max(k, 0), hi - lo - 1)
+        out[p] = node_of[lo + k]
+    return out
+
+
+def _edges(values: np.ndarray, lo: float, hi: float) -> np.ndarray:
+    u = np.unique(values)
+    return np.concatenate([[lo], 0.5 * (u[1:] + u[:-1]), [hi]])
+
+
+@dataclass(frozen=True, eq=False)
+class GridCells:
+    """The cells of a 3-d grid graph on the box [lo, hi], for binning agents by node."""
+
+    graph: WeightedGraph
+    lo: tuple[float, float, float]
+    hi: tuple[float, float, float]
+
+    def __post_init__(self) -> None:
+        pts = self.graph.points
+        if pts.shape[1] != 3:
+            raise ReproInputError(f"grid cells are built for 3-d grids; got {pts.shape[1]}-d node points")
+        lo, hi = np.asarray(self.lo, float), np.asarray(self.hi, float)
+        e1, e2 = _edges(pts[:, 0], lo[0], hi[0]), _edges(pts[:, 1], lo[1], hi[1])
+        i = np.searchsorted(e1, pts[:, 0], side="right") - 1
+        j = np.searchsorted(e2, pts[:, 1], side="right") - 1
+        n2 = e2.size - 1
+        col = i * n2 + j
+        order = np.lexsort((pts[:, 2], col))
+        counts = np.bincount(col, minlength=(e1.size - 1) * n2)
+        if counts.min() < 1:
+            raise ReproInputError("some column of the grid has no node; the nodes do not tile the box as columns")
+        off = np.concatenate([[0], np.cumsum(counts)])
+        z = pts[order, 2]
+        edges = []
+        vol = np.empty(self.graph.n)
+        for c in range(counts.size):
+            zc = z[off[c]:off[c + 1]]
+            ec = np.concatenate([[lo[2]], 0.5 * (zc[1:] + zc[:-1]), [hi[2]]])
+            edges.append(ec)
+            ci, cj = divmod(c, n2)
+            vol[order[off[c]:off[c + 1]]] = (e1[ci + 1] - e1[ci]) * (e2[cj + 1] - e2[cj]) * np.diff(ec)
+        if not np.allclose(vol, self.graph.w, rtol=1e-9, atol=0.0):
+            bad = int(np.argmax(np.abs(vol - self.graph.w) / self.graph.w))
+            raise ReproInputError(f"the grid's node volumes are not its column cells (node {bad}: cell "
+                                  f"{vol[bad]:.6g} vs w {self.graph.w[bad]:.6g}); cannot bin agents on this graph")
+        object.__setattr__(self, "_e1", e1)
+        object.__setattr__(self, "_e2", e2)
+        object.__setattr__(self, "_n2", n2)
+        object.__setattr__(self, "_off", off.astype(np.int64))
+        object.__setattr__(self, "_colz", np.concatenate(edges))
+        object.__setattr__(self, "_node", order.astype(np.int64))
+
+    @property
+    def n(self) -> int:
+        return self.graph.n
+
+    @property
+    def volumes(self) -> np.ndarray:
+        return self.graph.w
+
+    @property
+    def x3_edges(self) -> list[np.ndarray]:
+        """Per column (x_1 cell major), the x_3 edges of its cells."""
+        out, off = [], self._off
+        for c in range(off.size - 1):
+            out.append(self._colz[off[c] + c: off[c + 1] + c + 1])
+        return out
+
+    def node_of(self, points: np.ndarray) -> np.ndarray:
+        """The node (cell) of each point."""
+        pts = np.ascontiguousarray(as_float_array("points", points))
+        if pts.ndim != 2 or pts.shape[1] != 3:
+            raise ReproInputError(f"points must have shape (N, 3); got {pts.shape}")
+        return _bin(pts, self._e1, self._e2, self._n2, self._off, self._colz, self._node)
+
+    def counts(self, points: np.ndarray) -> np.ndarray:
+        return np.bincount(self.node_of(points), minlength=self.n)
+
+    def density(self, points: np.ndarray) -> np.ndarray:
+        """The histogram density y^_i = n_i / (N w_i) (integrates to 1 on the grid)."""
+        return self.counts(points) / (len(points) * self.graph.w)
+
+
+@dataclass(frozen=True)
+class SphereCells:
+    """Equal-area cells of S^2: ``bands`` equal steps in x_3 times ``sectors`` equal steps in the
+    longitude (Archimedes: equal steps in x_3 have equal area)."""
+
+    bands: int = 8
+    sectors: int = 16
+
+    @property
+    def n(self) -> int:
+        return self.bands * self.sectors
+
+    @property
+    def volumes(self) -> np.ndarray:
+        return np.full(self.n, 4.0 * np.pi / self.n)
+
+    def node_of(self, points: np.ndarray) -> np.ndarray:
+        x = np.atleast_2d(as_float_array("points on S^2", points))
+        b = np.clip(np.floor((x[:, 2] + 1.0) / 2.0 * self.bands).astype(np.int64), 0, self.bands - 1)
+        phi = np.arctan2(x[:, 1], x[:, 0]) + np.pi
+        s = np.clip(np.floor(phi / (2 * np.pi) * self.sectors).astype(np.int64), 0, self.sectors - 1)
+        return b * self.sectors + s
+
+    def counts(self, points: np.ndarray) -> np.ndarray:
+        return np.bincount(self.node_of(points), minlength=self.n)
+
+    def masses(self, density, volume: float = 4.0 * np.pi, sub: int = 24) -> np.ndarray:
+        """Cell masses of a density for a multiple of the area with total ``volume`` (4 pi: the area;
+        1: the normalized area), by the midpoint rule with sub x sub points per cell."""
+        dz, dphi = 2.0 / self.bands, 2 * np.pi / self.sectors
+        out = np.empty(self.n)
+        u = (np.arange(sub) + 0.5) / sub
+        for b in range(self.bands):
+            z = -1.0 + (b + u) * dz
+            for s in range(self.sectors):
+                phi = -np.pi + (s + u) * dphi
+                Z, P = np.meshgrid(z, phi, indexing="ij")
+                r = np.sqrt(np.maximum(1.0 - Z**2, 0.0))
+                pts = np.stack([(r * np.cos(P)).ravel(), (r * np.sin(P)).ravel(), Z.ravel()], axis=1)
+                out[b * self.sectors + s] = float(np.mean(density(pts))) * dz * dphi * volume / (4.0 * np.pi)
+        return out
+
+
+def regular_cells(lo, hi, n) -> GridCells:
+    """Cells of a regular n_1 x n_2 x n_3 grid of the box [lo, hi]."""
+    from ..grid.builders import euclidean_box_graph
+    from ..spaces import EuclideanBox
+
+    box = EuclideanBox(lo=tuple(lo), hi=tuple(hi))
+    return GridCells(euclidean_box_graph(box, n), box.lo, box.hi)
+
+
+# --------------------------------------------------------------------- cell masses ----
+
+def _disk_rect_area(rho: float, a: float, b: float, c: float, d: float) -> float:
+    """Area of the disk u^2 + v^2 <= rho^2 inside [a, b] x [c, d]."""
+
+    def F(x: float, y: float) -> float:  # area of {0 <= u <= x, 0 <= v <= y, u^2 + v^2 <= rho^2}, signed
+        sx, sy = np.sign(x), np.sign(y)
+        x, y = min(abs(x), rho), min(abs(y), rho)
+        if x * x + y * y <= rho * rho:
+            return sx * sy * x * y
+        u0 = np.sqrt(max(rho * rho - y * y, 0.0))
+        G = lambda u: 0.5 * (u * np.sqrt(max(rho * rho - u * u, 0.0)) + rho * rho * np.arcsin(min(u / rho, 1.0)))
+        return sx * sy * (y * u0 + G(x) - G(u0))
+
+    return F(b, d) - F(a, d) - F(b, c) + F(a, c)
+
+
+def ball_box_volume(center, radius: float, lo, hi) -> float:
+    """Volume of the ball |x - center| < radius inside the box [lo, hi] (quadrature, ~1e-10 relative)."""
+    c = np.asarray(center, float)
+    lo, hi = np.asarray(lo, float) - c, np.asarray(hi, float) - c
+    a, b = max(lo[0], -radius), min(hi[0], radius)
+    if a >= b:
+        return 0.0
+
+    def area(x1: float) -> float:
+        rho2 = radius * radius - x1 * x1
+        if rho2 <= 0:
+            return 0.0
+        return _disk_rect_area(np.sqrt(rho2), lo[1], hi[1], lo[2], hi[2])
+
+    # the integrand has kinks where the disk meets an edge or a corner of the rectangle
+    e2 = [lo[1] ** 2, hi[1] ** 2, lo[2] ** 2, hi[2] ** 2]
+    e2 += [u + v for u in e2[:2] for v in e2[2:]]
+    kinks = sorted({s * np.sqrt(radius * radius - q) for q in e2 if q < radius * radius for s in (-1.0, 1.0)} | {0.0})
+    kinks = [k for k in kinks if a < k < b]
+    val, _ = integrate.quad(area, a, b, points=kinks or None, epsabs=1e-14 * radius**3, epsrel=1e-11, limit=400)
+    return float(max(val, 0.0))
+
+
+def cell_masses(cells: GridCells, target) -> np.ndarray:
+    """Exact target mass of every cell: None (uniform), UnionTarget of balls, CosineTarget, or node values."""
+    from ..targets import UnionTarget
+    from .coefficients import CompiledTarget, CosineTarget
+
+    if isinstance(target, CompiledTarget):
+        target = target.source
+    lo, hi = np.asarray(cells.lo), np.asarray(cells.hi)
+    vol_box = float(np.prod(hi - lo))
+    w = cells.volumes
+    if target is None:
+        return w / vol_box
+    if isinstance(target, np.ndarray):
+        y = as_float_array("target node values", target, (cells.n,))
+        return w * y / float(np.dot(w, y))
+    # cell boxes
+    boxes = _cell_boxes(cells)
+    if isinstance(target, CosineTarget):
+        L = np.asarray(target.hi) - np.asarray(target.lo)
+        k = np.pi * np.asarray(target.modes) / L
+        prod = np.ones(cells.n)
+        for j in range(3):
+            a, b = boxes[:, 0, j] - target.lo[j], boxes[:, 1, j] - target.lo[j]
+            prod *= (b - a) if k[j] == 0 else (np.sin(k[j] * b) - np.sin(k[j] * a)) / k[j]
+        return (w + target.alpha * prod) / target.volume
+    if isinstance(target, UnionTarget) and target.kind == "ball":
+        inside = np.zeros(cells.n)
+        for ctr in target.centers:
+            near = np.all((boxes[:, 0, :] < np.asarray(ctr) + target.radius) & (boxes[:, 1, :] > np.asarray(ctr) - target.radius), axis=1)
+            for i in np.flatnonzero(near):
+                inside[i] += ball_box_volume(ctr, target.radius, boxes[i, 0], boxes[i, 1])
+        return target.c * (inside + target.floor * w)
+    raise ReproInputError(f"no exact cell masses for a target of type {type(target).__name__}")
+
+
+def _cell_boxes(cells: GridCells) -> np.ndarray:
+    """(n, 2, 3) lower and upper corners of every cell."""
+    out = np.empty((cells.n, 2, 3))
+    e1, e2, n2 = cells._e1, cells._e2, cells._n2
+    for c, ez in enumerate(cells.x3_edges):
+        ci, cj = divmod(c, n2)
+        nodes = cells._node[cells._off[c]:cells._off[c + 1]]
+        out[nodes, 0, 0], out[nodes, 1, 0] = e1[ci], e1[ci + 1]
+        out[nodes, 0, 1], out[nodes, 1, 1] = e2[cj], e2[cj + 1]
+        out[nodes, 0, 2], out[nodes, 1, 2] = ez[:-1], ez[1:]
+    return out
+
+
+# -------------------------------------------------------------- estimators, floors ----
+
+def l1_distance(counts: np.ndarray, p: np.ndarray, n_total: int | None = None) -> float:
+    """sum_i |n_i / N - p_i|, N = sum_i n_i unless ``n_total`` is given (e.g. all agents, when the
+    counts are those of the stopped ones and p has the target's full mass)."""
+    counts = np.asarray(counts, dtype=np.float64)
+    N = counts.sum() if n_total is None else float(n_total)
+    if N <= 0:
+        raise ReproInputError("the ensemble is empty (no agents counted)")
+    return float(np.abs(counts / N - np.asarray(p)).sum())
+
+
+def binomial_mad(n: int, p: np.ndarray) -> np.ndarray:
+    """E|X - n p| for X ~ Bin(n, p), exactly: 2 k C(n, k) p^k (1-p)^(n-k+1), k = floor(n p) + 1."""
+    p = np.asarray(p, dtype=np.float64)
+    out = np.zeros_like(p)
+    ok = (p > 0) & (p < 1)
+    k = np.floor(n * p[ok]) + 1
+    logc = np.array([lgamma(n + 1) - lgamma(kk + 1) - lgamma(n - kk + 1) for kk in k])
+    with np.errstate(under="ignore"):
+        out[ok] = 2.0 * k * np.exp(logc + k * np.log(p[ok]) + (n - k + 1) * np.log1p(-p[ok]))
+    return out
+
+
+@dataclass(frozen=True)
+class Floor:
+    """The sampling floor of the L1 estimator for N i.i.d. draws: exact mean, MC spread."""
+
+    mean: float
+    sd: float
+    q: dict
+
+
+def sampling_floor(p: np.ndarray, n_agents: int, rng: np.random.Generator | None = None, reps: int = 0) -> Floor:
+    """L1 of N i.i.d. draws from cell masses ``p`` under :func:`l1_distance`."""
+    n = require_count("number of agents", n_agents)
+    p = as_float_array("cell masses", p)
+    if p.min() < 0 or abs(p.sum() - 1.0) > 1e-9:
+        raise ReproInputError(f"cell masses must be >= 0 and sum to 1; they sum to {p.sum():.12g}")
+    mean = float(binomial_mad(n, p).sum() / n)
+    if reps and rng is not None:
+        draws = rng.multinomial(n, p / p.sum(), size=reps)
+        vals = np.abs(draws / n - p).sum(axis=1)
+        return Floor(mean, float(vals.std(ddof=1)), {q: float(np.quantile(vals, q)) for q in (0.5, 0.99, 0.999)})
+    return Floor(mean, float("nan"), {})
+
+
+@dataclass(frozen=True)
+class Chi2:
+    statistic: float
+    dof: int
+    pvalue: float
+    bins: int
+
+
+def chi2_test(counts: np.ndarray, p: np.ndarray, min_expected: float = 5.0) -> Chi2:
+    """Pearson chi^2 of counts against cell masses p; bins with expected < min_expected are pooled
+    (smallest first, into groups reaching min_expected)."""
+    counts = np.asarray(counts, dtype=np.float64)
+    p = np.asarray(p, dtype=np.float64)
+    N = counts.sum()
+    E = N * p / p.sum()
+    order = np.argsort(E, kind="stable")
+    groups = np.empty(E.size, np.int64)
+    g, acc = 0, 0.0
+    for idx in order:
+        groups[idx] = g
+        acc += E[idx]
+        if acc >= min_expected:
+            g, acc = g + 1, 0.0
+    if acc > 0 and g > 0:  # fold the last, small group into the previous one
+        groups[groups == g] = g - 1
+    ng = int(groups.max()) + 1
+    O = np.bincount(groups, weights=counts, minlength=ng)
+    Eg = np.bincount(groups, weights=E, minlength=ng)
+    stat = float(((O - Eg) ** 2 / Eg).sum())
+    dof = ng - 1
+    return Chi2(stat, dof, float(sps_stats.chi2.sf(stat, dof)), ng)
+
+
+def slope(x, y) -> float:
+    """Least-squares slope of log y against log x."""
+    x, y = np.log(np.asarray(x, float)), np.log(np.asarray(y, float))
+    return float(np.polyfit(x, y, 1)[0])
+
+
+__all__ = ["GridCells", "SphereCells", "regular_cells", "cell_masses", "ball_box_volume", "l1_distance", "binomial_mad",
+           "sampling_floor", "Floor", "chi2_test", "Chi2", "slope", "progress_bar"]

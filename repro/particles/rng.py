@@ -1,0 +1,88 @@
+"""Random streams keyed by the task: one numpy Generator per chunk of agents.
+
+A stream is named by a *key* (a seed plus a tuple of words such as ``("sde", "run")``).  The
+key goes into a :class:`numpy.random.SeedSequence` as its spawn key, so every task draws from
+its own independent stream and the same key always gives the same numbers.  Agents are split
+into chunks of a fixed size (``CHUNK``, independent of the thread count); chunk ``k`` gets the
+Generator of ``SeedSequence(seed, spawn_key=key + (k,))``.  A compiled kernel processes each
+chunk on one thread in a fixed order, so results are identical whatever the number of
+threads.
+"""
+
+from __future__ import annotations
+
+import hashlib
+from dataclasses import dataclass
+
+import numpy as np
+from numba.typed import List
+
+from ..errors import ReproInputError, require_count
+
+#: agents per chunk (per Generator); fixed so that results never depend on the thread count
+CHUNK = 512
+
+
+def _word(part) -> int:
+    """A stable 32-bit integer for one component of a key (ints are kept, strings hashed)."""
+    if isinstance(part, (bool, np.bool_)):
+        raise ReproInputError(f"stream key parts must be ints or strings; got {part!r}")
+    if isinstance(part, (int, np.integer)):
+        if int(part) < 0:
+            raise ReproInputError(f"stream key integers must be >= 0; got {part}")
+        return int(part)
+    if isinstance(part, str):
+        return int.from_bytes(hashlib.sha256(part.encode()).digest()[:4], "little")
+    raise ReproInputError(f"stream key parts must be ints or strings; got {type(part).__name__}")
+
+
+@dataclass(frozen=True)
+class Streams:
+    """The random streams of one task: ``Streams(seed, ("hybrid", "brockett"))``."""
+
+    seed: int
+    key: tuple = ()
+
+    def __post_init__(self) -> None:
+        if isinstance(self.seed, bool) or not isinstance(self.seed, (int, np.integer)) or int(self.seed) < 0:
+            raise ReproInputError(f"seed must be an integer >= 0; got {self.seed!r}")
+        object.__setattr__(self, "key", tuple(self.key) if isinstance(self.key, (tuple, list)) else (self.key,))
+        for part in self.key:
+            _word(part)
+
+    @property
+    def words(self) -> tuple[int, ...]:
+        return tuple(_word(p) for p in self.key)
+
+    def child(self, *parts) -> "Streams":
+        """The streams of a sub-task (key extended by ``parts``)."""
+        return Streams(self.seed, self.key + tuple(parts))
+
+    def sequence(self, *parts) -> np.random.SeedSequence:
+        return np.random.SeedSequence(int(self.seed), spawn_key=self.words + tuple(_word(p) for p in parts))
+
+    def generator(self, *parts) -> np.random.Generator:
+        """One Generator for a serial task (initial positions, bootstrap draws ...)."""
+        return np.random.Generator(np.random.PCG64(self.sequence(*parts)))
+
+    def chunk_generators(self, n_agents: int, *parts) -> List:
+        """A numba typed list with one Generator per chunk of ``CHUNK`` agents."""
+        n = require_count("number of agents", n_agents, minimum=1)
+        base = self.words + tuple(_word(p) for p in parts)
+        out = List()
+        for k in range(n_chunks(n)):
+            out.append(np.random.Generator(np.random.PCG64(np.random.SeedSequence(int(self.seed), spawn_key=base + (k,)))))
+        return out
+
+
+def n_chunks(n_agents: int) -> int:
+    return (int(n_agents) + CHUNK - 1) // CHUNK
+
+
+def chunk_bounds(n_agents: int) -> np.ndarray:
+    """Start index of every chunk plus the end: chunk k is agents [b[k], b[k+1])."""
+    n = int(n_agents)
+    return np.minimum(np.arange(n_chunks(n) + 1, dtype=np.int64) * CHUNK, n)
+
+
+__all__ = ["CHUNK", "Streams", "n_chunks", "chunk_bounds"]
