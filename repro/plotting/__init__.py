@@ -32,10 +32,11 @@ def save(fig, path: str | Path, provenance: dict[str, Any] | None = None) -> lis
 
     path = Path(path)
     out = []
-    for ext in ("png", "pdf"):
-        target = path.with_suffix(f".{ext}")
-        write_atomic(target, lambda p, e=ext: fig.savefig(p, format=e, metadata={"CreationDate": None} if e == "pdf" else None))
-        prov.write(target, provenance or prov.collect())
-        out.append(target)
+    with style():  # the pinned savefig settings (dpi, tight bounding box) apply when saving
+        for ext in ("png", "pdf"):
+            target = path.with_suffix(f".{ext}")
+            write_atomic(target, lambda p, e=ext: fig.savefig(p, format=e, metadata={"CreationDate": None} if e == "pdf" else None))
+            prov.write(target, provenance or prov.collect())
+            out.append(target)
     plt.close(fig)
     return out

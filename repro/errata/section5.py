@@ -1,0 +1,166 @@
+"""Errata and examined places of Section V (the simulations), with executable evidence."""
+
+from __future__ import annotations
+
+import numpy as np
+import sympy as sp
+
+from . import erratum
+
+
+@erratum("E-simulation-law", location="l.875, Section V.A", title="The simulated law is written 'v_i = 0, u_i = D/y_d'",
+         claim="We simulate the SDE with v_i = 0 and u_i = D/y_d; its generator is eq. (diffgena).",
+         finding="With v_i = 0 there is no noise: the agents follow the ODE x' = (D/y_d)(X_1 + X_2)(x), whose forward "
+                 "equation y_t = -div((D/y_d) sum X_i y) is first order. y_d is stationary for it, but a transport "
+                 "that keeps y_d dx invariant keeps ||y(t) - y_d||_1 = int |y/y_d - 1| y_d dx constant: the L1 curve "
+                 "of Fig. L1nonin cannot decrease. The law that gives eq. (diffgena) and a decreasing curve is "
+                 "u_i = 0, v_i = D/y_d (Stratonovich): its forward operator is D^2 div(a grad_H(a .)), a = 1/y_d.")
+def simulation_law() -> dict:
+    from ..lie import forward_operator as forward
+
+    x1, x2, x3 = sp.symbols("x1:4", real=True)
+    c = (x1, x2, x3)
+    X = [sp.Matrix([1, 0, -x2]), sp.Matrix([0, 1, x1])]
+    yd = sp.exp(sp.Function("g")(*c))
+    D = sp.Symbol("D", positive=True)
+    y = sp.Function("y")(*c)
+    stated = forward(X, c, y, sp.Integer(0), [D / yd, D / yd])
+    second_derivatives = [d for d in stated.atoms(sp.Derivative) if sum(n for _, n in d.variable_count) >= 2]
+    diffusion = forward(X, c, y, D / yd, [0, 0])
+    return {"stated law: forward operator has second derivatives": bool(second_derivatives),
+            "stated law: y_d stationary": str(sp.simplify(forward(X, c, yd, sp.Integer(0), [D / yd, D / yd]))),
+            "diffusion law u = 0, v = D/y_d: y_d stationary": str(sp.simplify(forward(X, c, yd, D / yd, [0, 0]))),
+            "diffusion law: highest derivatives present": bool([d for d in diffusion.atoms(sp.Derivative)
+                                                                if sum(n for _, n in d.variable_count) >= 2])}
+
+
+@erratum("E-D-factor", location="l.875, Section V.A", title="How the diffusion coefficient D enters",
+         claim="u_i = D/y_d with D a diffusion coefficient; the generator is eq. (diffgena).",
+         finding="For v = D/y_d (Stratonovich) the forward operator is D^2 sum X_i(a X_i(a .)) with a = 1/y_d, so D "
+                 "sets the time scale quadratically, and D must carry the units of y_d (a probability density: "
+                 "y_d = 1.5e-5 in the balls, so v = D/y_d is 6.6e4 D there). The reproduction sets D = c so that "
+                 "v = 1 in the balls.")
+def d_factor() -> dict:
+    from ..lie import apply_field
+    from ..lie import forward_operator as forward
+
+    x1, x2, x3 = sp.symbols("x1:4", real=True)
+    c = (x1, x2, x3)
+    X = [sp.Matrix([1, 0, -x2]), sp.Matrix([0, 1, x1])]
+    a = sp.exp(sp.Function("h")(*c))
+    y = sp.Function("y")(*c)
+    D = sp.Symbol("D", positive=True)
+    lhs = forward(X, c, y, D * a, [0, 0])
+    rhs = D**2 * sum(apply_field(Xi, a * apply_field(Xi, a * y, c), c) for Xi in X)
+    from ..targets import brockett_balls
+
+    return {"forward(v = D a) - D^2 div(a grad_H(a y)) == 0": bool(sp.simplify(lhs - rhs) == 0),
+            "c of the Brockett target (probability density in the balls)": brockett_balls().c}
+
+
+@erratum("E-40-moving", location="l.1105 (and k = 500, l.1063)", title="40 agents moving at t = 100 s is not reachable as stated",
+         claim="At t = 100 s there are only 40 agents in the state of motion (N_p = 1000, k = 500, eps = 5).",
+         finding="With probability densities in the rates, q_1 <= k max y^d = 0.0076/s, so each agent is still moving "
+                 "at 100 s with probability >= 0.466 whatever the others do; P(moving <= 40) <= 1e-203. The count is "
+                 "reached when the densities in the rates count agents per unit volume (N rho~, N y^d) and the moving "
+                 "agents are fast enough (D between 10 and 30 brackets 40); see the numbers table.")
+def forty_moving() -> dict:
+    from ..examples.reachability import brockett_as_stated
+
+    return {"probability densities": brockett_as_stated().to_dict(),
+            "agent counts per volume": brockett_as_stated("agents").to_dict()}
+
+
+@erratum("E-62-moving", location="l.1165", title="62 agents moving on S^2: k is not given",
+         claim="Only 62 agents are in motion at t = 100 s (N_p = 1000, eps = 0.1).",
+         finding="k is not stated. 62 of 1000 still moving requires k >= 0.011 for densities of the normalized area "
+                 "(0.14 for the area, 1.1e-5 for agent counts); the reproduction's sweep finds about 60 moving at "
+                 "k = 0.1 (normalized area), none at larger k.", status="erratum")
+def sixty_two() -> dict:
+    from ..examples.reachability import sphere_minimal_k
+
+    return {"minimal k, normalized area": sphere_minimal_k("normalized area"), "minimal k, area": sphere_minimal_k("area"),
+            "minimal k, agent counts (normalized area)": sphere_minimal_k("normalized area") / 1000}
+
+
+@erratum("E-L1-comparison", location="l.1106", title="'The L1 norm at 100 s is smaller with interaction': not like for like",
+         claim="The L1 norm at t = 100 s is smaller with agent interactions (Fig. L1inin) than without (Fig. L1nonin).",
+         finding="The figures compare N = 1,000 stopped agents with N = 10,000 moving agents against different targets "
+                 "(no floor vs floor 0.001). The histogram L1 of N i.i.d. draws from the target (the sampling floor) "
+                 "scales like N^{-1/2}, so the comparison is dominated by N. The numbers table compares both at N = 1,000 "
+                 "under the same estimator.")
+def l1_comparison() -> dict:
+    from ..particles.ensemble import cell_masses, regular_cells, sampling_floor
+    from ..targets import brockett_balls
+
+    cells = regular_cells((0, 0, 0), (100, 100, 100), 10)
+    out = {}
+    for floor in (0.001, 0.0):
+        p = cell_masses(cells, brockett_balls(floor=floor))
+        out[f"floor {floor}"] = {N: sampling_floor(p, N).mean for N in (1000, 10_000)}
+    return {"sampling floor of the 10^3-cell L1 estimator (target floor -> N -> floor)": out}
+
+
+@erratum("E-eps-self-term", location="l.1111", title="'eps = 0.1: the agents did not converge but remained in motion'",
+         claim="For eps = 0.1 the agents kept moving because the kernel sum is a poor density estimate.",
+         finding="A stopped agent's own kernel term c(eps) K_eps(x, x) / N_p = c(eps) e^{-1} / N_p exceeds y^d by orders "
+                 "of magnitude at eps = 0.1, so with the all-agent sum of eq. (kern) including the agent itself, q_2 > 0 "
+                 "at every stopped agent and it restarts at once. Estimating y_2 from the other stopped agents (the "
+                 "feedback F_i(y_2) of Section IV) does converge at eps = 0.1 (eps study).")
+def eps_self_term() -> dict:
+    from ..particles.kde import normalization
+    from ..targets import brockett_balls
+
+    yd = brockett_balls(floor=0.0).c
+    return {f"eps = {e}: own term / y^d (probability units, N = 1000)": normalization(e) * np.exp(-1.0) / 1000 / yd
+            for e in (0.1, 5.0, 20.0)}
+
+
+@erratum("E-brockett-constants", location="l.896, l.1060", title="The Brockett targets' constants (examined)",
+         claim="y^d = c [sum 1_B + 0.001] and y^d = c sum 1_B, balls of radius 12.5 at {25, 75}^3, c not given.",
+         finding="Fine: the balls are disjoint (centre distance 50 > 25) and inside [0,100]^3; c = 1.5049e-5 with the "
+                 "floor and 1.5279e-5 without; the balls carry 98.5% of the mass with the floor.", status="fine")
+def brockett_constants() -> dict:
+    from ..targets import brockett_balls
+
+    a, b = brockett_balls(0.001), brockett_balls(0.0)
+    return {"c with floor": a.c, "c without floor": b.c, "mass in the balls with floor": a.c * a.support_volume}
+
+
+@erratum("E-neumann-sub-laplacian", location="l.341, l.414", title="n . grad y_1 = 0 for a sub-Laplacian",
+         claim="The boundary condition of eqs. (vecpdeini), (clpPDEdsicon) is n . grad y_1 = 0.",
+         finding="For A = -sum X_i^2 the natural (zero-flux) condition of the weak form is sum_i (X_i . n) X_i y_1 = "
+                 "(D n) . grad y_1 = 0, D = sum X_i X_i^T; n . grad y_1 = 0 is that condition only where D n is "
+                 "parallel to n (the Laplacian). On the x3-faces of the Brockett box D n = (-x2, x1, x1^2 + x2^2).")
+def neumann() -> dict:
+    from ..spaces import HeisenbergBox
+
+    box = HeisenbergBox(hi=(100.0, 100.0, 100.0))
+    x = np.array([[30.0, 60.0, 0.0]])
+    return {"D n on the face x3 = 0 at (30, 60, 0)": box.conormal(x, np.array([0.0, 0.0, 1.0])).tolist()}
+
+
+@erratum("E-domain-wording", location="l.899, l.1088", title="'Over the sphere' and 'coverage of R^3' in the Brockett examples",
+         claim="'the distribution of the swarm over the sphere is close to the target' (Brockett); 'Stochastic coverage "
+               "of R^3' (Fig. brockettint).",
+         finding="Both Brockett examples live in the box [0,100]^3; 'sphere' and 'R^3' are left over from other examples.")
+def domain_wording() -> dict:
+    return {"domain": "[0, 100]^3"}
+
+
+@erratum("E-labels-so3", location="l.410/415, l.938, l.940, l.1120", title="Labels and typesetting slips",
+         claim="Two \\label{} on one display (eq:clpPDEdsicon and eq:vecpde); 'tangent space of SO(3) at the origin'; "
+               "'det B = 1 }}'; eq:genma defined in the SO(3) and the S^2 examples.",
+         finding="One display, one label; the Lie algebra is the tangent space at the identity; a stray brace; the "
+                 "second eq:genma duplicates the first label (the S^2 example reuses B_1, B_2, B_3).")
+def labels() -> dict:
+    return {"identity of SO(3)": np.eye(3).tolist()}
+
+
+@erratum("E-exclusive-assumptions", location="l.254, l.386", title="'Only one of the following conditions holds'",
+         claim="Assumptions asmp1 and asmp2 ask that only one of their conditions holds.",
+         finding="Read as a disjunction (at least one) this is fine; read as exclusive it would exclude, e.g., a smooth "
+                 "bounded Euclidean domain (both asmp1(1) and asmp1(3) hold). The checks read it as 'at least one'.",
+         status="fine")
+def exclusive() -> dict:
+    return {"reading": "at least one condition"}
