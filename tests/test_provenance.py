@@ -107,3 +107,16 @@ def test_repro_provenance_errors_are_one_line(tmp_path, capsys, case):
     assert len(lines) == 1 and lines[0].startswith("repro provenance: error: ") and captured.out == ""
     assert {"missing": "does not exist", "no record": "no provenance record",
             "corrupt record": "not valid JSON"}[case] in lines[0]
+
+
+def test_atomic_writes_get_the_usual_permissions(tmp_path):
+    import os
+
+    from repro.io import write_text_atomic
+
+    old = os.umask(0o022)
+    try:
+        p = write_text_atomic(tmp_path / "x.txt", "x")
+    finally:
+        os.umask(old)
+    assert p.stat().st_mode & 0o777 == 0o644

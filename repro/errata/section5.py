@@ -105,15 +105,22 @@ def l1_comparison() -> dict:
          claim="For eps = 0.1 the agents kept moving because the kernel sum is a poor density estimate.",
          finding="A stopped agent's own kernel term c(eps) K_eps(x, x) / N_p = c(eps) e^{-1} / N_p exceeds y^d by orders "
                  "of magnitude at eps = 0.1, so with the all-agent sum of eq. (kern) including the agent itself, q_2 > 0 "
-                 "at every stopped agent and it restarts at once. Estimating y_2 from the other stopped agents (the "
-                 "feedback F_i(y_2) of Section IV) does converge at eps = 0.1 (eps study).")
+                 "at every stopped agent and it restarts at once: the agents remain in motion. Estimating y_2 from the other "
+                 "stopped agents (the feedback F_i(y_2) of Section IV) lets them stop, but at eps = 0.1 an agent in "
+                 "the balls expects 6e-5 neighbours within eps (6.2 on the S^2 caps), so rho~ = 0 and agents stop "
+                 "blindly inside the balls: the L1 distance at 100 s stays well above that of eps = 5 (eps study).")
 def eps_self_term() -> dict:
     from ..particles.kde import normalization
     from ..targets import brockett_balls
 
     yd = brockett_balls(floor=0.0).c
-    return {f"eps = {e}: own term / y^d (probability units, N = 1000)": normalization(e) * np.exp(-1.0) / 1000 / yd
-            for e in (0.1, 5.0, 20.0)}
+    out = {f"eps = {e}: own term / y^d (probability units, N = 1000)": normalization(e) * np.exp(-1.0) / 1000 / yd
+           for e in (0.1, 5.0, 20.0)}
+    # expected neighbours within eps of an agent at the target density (N = 1000)
+    caps = 6 * 2 * np.pi * (1 - np.cos(np.pi / 6))
+    out["expected neighbours within eps = 0.1, Brockett balls"] = 1000 * yd * 4 / 3 * np.pi * 0.1**3
+    out["expected neighbours within eps = 0.1, S^2 caps (geodesic disc)"] = 1000 / caps * 2 * np.pi * (1 - np.cos(0.1))
+    return out
 
 
 @erratum("E-brockett-constants", location="l.896, l.1060", title="The Brockett targets' constants (examined)",
@@ -164,3 +171,62 @@ def labels() -> dict:
          status="fine")
 def exclusive() -> dict:
     return {"reading": "at least one condition"}
+
+
+@erratum("E-brockett-target-jumps", location="l.207, l.893", title="The Brockett target jumps at the ball surfaces",
+         claim="The feedback laws of Section III take f in W^{1,inf} (the drift law u_i = X_i f / f needs X_i f); "
+               "eg:egbini uses y^d = c [sum 1_B + 0.001].",
+         finding="y^d is piecewise constant with a jump of ratio 1001 at every ball surface, so it is not in W^{1,inf}: "
+                 "X_i y^d is a surface measure and the drift law's u_i = X_i f / f is undefined on the surfaces (its "
+                 "difference quotients grow like 1/h). The diffusion law b = a, which the example uses, needs only "
+                 "a = 1/f, b in L^inf, and the particle scheme crosses the jumps exactly.")
+def brockett_target_jumps() -> dict:
+    from ..spaces import HeisenbergBox
+    from ..targets import brockett_balls
+
+    yd = brockett_balls(floor=0.001)
+    box = HeisenbergBox(hi=(100.0, 100.0, 100.0))
+    x = np.array([25.0, 25.0, 25.0 + 12.5])  # top of the ball at (25, 25, 25); X1 = (1, 0, -25) crosses it
+    X1 = box.fields(x[None, :])[0, 0]  # X1 at that point
+    quotients = {}
+    for h in (1e-1, 1e-2, 1e-3):
+        quotients[h] = float(abs(yd(x[None, :] + h * X1) - yd(x[None, :] - h * X1))[0] / (2 * h) / yd.c)
+    return {"jump ratio inside/outside": float((1 + 0.001) / 0.001),
+            "|X1 y^d| / c by central differences across the surface, h -> value": quotients}
+
+
+@erratum("E-asmp1-coverage", location="l.252, l.893; l.386", title="Which condition of asmp1 covers eg:egbini",
+         claim="The Brockett example in [0,100]^3 illustrates thm:stablin, proved under asmp1.",
+         finding="asmp1(2) (compact manifold without boundary) fails: the box has a boundary; asmp1(3) (C^1 boundary "
+                 "and span{X_1, X_2} = TM) fails: the fields span a plane, rank 2 < 3; asmp1(1) (an eps-delta domain "
+                 "for the Carnot-Caratheodory metric) is not shown in the paper, and the x3-faces of the box have "
+                 "characteristic points (x1 = x2 = 0, where X_1, X_2 are tangent to the face). The example is outside "
+                 "the proven setting unless (1) is established. S^2 and SO(3) satisfy asmp1(2) and asmp2(2).")
+def asmp1_coverage() -> dict:
+    from ..spaces import get_space
+
+    out = {}
+    for name in ("heisenberg", "sphere", "so3"):
+        out[name] = {h.name: h.status for h in get_space(name).hypotheses()}
+    box = get_space("heisenberg")
+    pts = box.sample_uniform(np.random.default_rng(0), 500)
+    out["rank of {X1, X2} on the box (max over 500 points)"] = int(np.linalg.matrix_rank(
+        box.fields(pts).transpose(1, 2, 0)).max())
+    return out
+
+
+@erratum("E-skew-adjoint", location="l.207, l.882, l.962, l.1142", title="Skew-adjointness of the fields (examined)",
+         claim="The control fields are skew-adjoint for the measure of each example (div X_i = 0).",
+         finding="Fine: div X_i = 0 for Lebesgue measure (Brockett, X1 = d1 - x2 d3, X2 = d2 + x1 d3), for the area of "
+                 "S^2 (X~_i = B_i x, B_i skew) and for Haar measure on SO(3) (A -> B_i A: ambient divergence 3 tr B_i "
+                 "= 0, and the flows are translations, which preserve Haar measure).", status="fine")
+def skew_adjoint() -> dict:
+    from ..spaces import get_space
+
+    so3 = get_space("so3")
+    amb = []
+    for X in so3.symbolic_fields():
+        amb.append(str(sp.simplify(sum(sp.diff(X[k], so3.coords[k]) for k in range(9)))))
+    return {"Brockett (Lebesgue)": [str(d) for d in get_space("heisenberg").field_divergences()],
+            "S^2 (area)": [str(d) for d in get_space("sphere").area_divergences()],
+            "SO(3) (ambient divergence of A -> B_i A)": amb}

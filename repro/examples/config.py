@@ -113,6 +113,10 @@ PARAMETERS: tuple[Parameter, ...] = (
               "histogram: 10^3 cubes of side 10 on the box; 12 x 24 (S^2) / 8 x 16 (SO(3) marginals) equal-area "
               "cells; exact cell masses of y^d; normalized by N",
               "exact target masses avoid a second estimator; the sampling floor is computed for the same cells"),
+    Parameter("brockett", "grid solution beside the L1 curves", NOT_GIVEN, "none (particles only)",
+              "not feasible: the flow lattice's X1 edge at height x2 shifts x3 by x2 h, up to 100 h on [0, 100]^3; "
+              "keeping that shift below a tenth of a ball's diameter needs h <= 0.025, i.e. 4000^2 x 160,000 nodes. "
+              "At h = 2.5 (24,800 nodes) the edges leave the box and the grid relaxes in 1 s, a lattice artefact"),
     Parameter("brockett", "N_p", "10,000", "10,000 (quick: 2,000)", "as stated"),
     Parameter("brockett", "target", "c [sum 1_B(x_i, 12.5) + 0.001], c not given",
               "c = 1/(8 (4/3) pi 12.5^3 + 0.001 * 100^3) = 1.5049e-5", "normalization (exact; the balls are "

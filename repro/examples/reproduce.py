@@ -134,6 +134,23 @@ def refresh_reference_data(tables: dict[str, pd.DataFrame], results: dict[str, l
     return written
 
 
+def refresh_from_results(out: str | Path, data_dir: str | Path | None = None) -> dict[str, str]:
+    """Refresh data/ from a results folder that ``reproduce`` wrote earlier (nothing is rerun)."""
+    import json
+
+    from ..errors import ReproInputError
+    from .results import ExampleResult
+
+    out = Path(out)
+    mf = out / "manifest.json"
+    if not mf.exists():
+        raise ReproInputError(f"{out} holds no manifest.json; give a folder written by `repro reproduce --out`")
+    manifest = json.loads(mf.read_text())
+    results = {name: [ExampleResult.load(p) for p in paths] for name, paths in manifest["results"].items()}
+    tables = {key: pd.read_csv(manifest["tables"][key]) for key in ("k_study", "eps_study")}
+    return refresh_reference_data(tables, results, manifest["raw_numbers"], data_dir, manifest["mode"])
+
+
 def manifest_summary(manifest: dict[str, Any]) -> str:
     lines = [f"mode {manifest['mode']}: {manifest['wall']['total']:.0f} s"]
     lines += [f"  {k}: {v:.1f} s" for k, v in manifest["wall"].items() if k != "total"]
@@ -142,4 +159,4 @@ def manifest_summary(manifest: dict[str, Any]) -> str:
     return "\n".join(lines)
 
 
-__all__ = ["reproduce", "FIGURES", "manifest_summary"]
+__all__ = ["reproduce", "refresh_from_results", "FIGURES", "manifest_summary"]

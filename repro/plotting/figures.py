@@ -502,7 +502,7 @@ def l1inin(results: ExampleResult | Sequence[ExampleResult]) -> Figure:
         ax.set_ylabel(f"$L^1$ distance to $y^d$ ({_estimator(rs[0])})")
         ax.set_title("motionless agents (counted out of $N$) against $y^d$")
         _plain_log_ticks(ax)
-        ax.legend(loc="lower left", frameon=False)
+        ax.legend(loc="upper right", frameon=False)
         t = np.asarray(rs[0].times, dtype=np.float64)
         moving = np.vstack([np.asarray(r.moving, dtype=np.float64) for r in rs])
         _mean_band(bx, t, moving, BLUE, f"moving agents; {moving[:, -1].mean():.4g} at t = {t[-1]:g} s")

@@ -1,0 +1,37 @@
+"""Build the companion Jupyter Book: generate its data, build it offline with -W, verify the figures.
+
+Generates the check report, the Section V reproduction and the benchmarks into
+book/_generated (about 10 minutes with --quick; longer at the paper's sizes), then runs
+'jupyter-book build book -W --keep-going' and checks that the seven Section V figures and every
+registered check are in the HTML.  Any warning or failed cell fails the build.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--quick", action="store_true",
+                   help="quick data: checks without the slow ones, the quick reproduction and benchmarks")
+    p.add_argument("--out", metavar="DIR", default=None,
+                   help="output folder, passed to jupyter-book as --path-output: the pages go to DIR/_build/html "
+                        "(default: book/_build/html)")
+    p.add_argument("--data", metavar="DIR", default=None,
+                   help="folder for the generated data the chapters read (default: book/_generated)")
+    p.add_argument("--reuse-data", action="store_true",
+                   help="do not regenerate the data; rebuild the pages from the data already in the data folder")
+
+
+def main(args: argparse.Namespace) -> int:
+    from ..book import build_book
+
+    def log(msg: str) -> None:
+        print(f"repro book: {msg}", file=sys.stderr, flush=True)
+
+    result = build_book(quick=args.quick, out=args.out, data=args.data, reuse_data=args.reuse_data, log=log)
+    for k, v in result.wall.items():
+        print(f"  {k}: {v:.1f} s")
+    print(f"book ({result.mode} data) built and verified: {result.html / 'index.html'}")
+    return 0
