@@ -455,3 +455,43 @@ def test_missing_distributed_is_a_one_line_error(tmp_path):
     assert r.returncode == 2 and r.stderr.strip().splitlines() == [
         "repro sweep: error: dask.distributed is not installed: pip install 'repro-density-stabilization[dist]', "
         "or run with --serial"]
+
+
+# --- a Section V example as a sweep task ---------------------------------------------------------
+
+EXAMPLE_SWEEP = """
+[sweep]
+name = "example-k"
+task = "section5-example"
+replicates = 2
+[fixed]
+example = "brockett-interacting"
+n_agents = 200
+horizon = 10.0
+[grid]
+k = [10.0, 500.0]
+"""
+
+
+def test_section5_example_task_sweeps_k_with_independent_replicates(tmp_path):
+    import tomllib
+
+    cfg = parse(tomllib.loads(EXAMPLE_SWEEP), str(tmp_path / "example-k.toml"))
+    first = run_sweep(cfg, RunOptions(out=tmp_path / "out", serial=True, progress=False))
+    frame = first.frame
+    assert len(frame) == 4 and first.computed == 4
+    assert frame.groupby("k")["run_seed"].nunique().eq(2).all()  # replicates have their own seeds
+    assert (frame.agents == 200).all() and np.isfinite(frame.l1_end).all()
+    # k = 500 stops agents faster than k = 10 (Section V, the k remark)
+    by_k = frame.groupby("k")["moving_fraction_end"].mean()
+    assert by_k[500.0] < by_k[10.0]
+    again = run_sweep(cfg, RunOptions(out=tmp_path / "out", serial=True, progress=False))
+    assert again.computed == 0 and again.frame.equals(frame)
+
+
+def test_section5_example_task_rejects_k_without_interaction(tmp_path):
+    import tomllib
+
+    cfg = parse(tomllib.loads(EXAMPLE_SWEEP.replace('"brockett-interacting"', '"brockett"')), str(tmp_path / "bad.toml"))
+    with pytest.raises(ReproInputError, match="interacting"):
+        run_sweep(cfg, RunOptions(out=tmp_path / "out", serial=True, progress=False))

@@ -63,33 +63,51 @@ def d_factor() -> dict:
          finding="With probability densities in the rates, q_1 <= k max y^d = 0.0076/s, so each agent is still moving "
                  "at 100 s with probability >= 0.466 whatever the others do; P(moving <= 40) <= 1e-203. The count is "
                  "reached when the densities in the rates count agents per unit volume (N rho~, N y^d) and the moving "
-                 "agents are fast enough (D between 10 and 30 brackets 40); see the numbers table.")
+                 "agents are fast enough (D between 10 and 30 brackets 40). Reference runs (10 seeds, N = 1000): 955 +- 6 "
+                 "moving as stated; 44.3 +- 7.0 with agent counts and D = 20.")
 def forty_moving() -> dict:
     from ..examples.reachability import brockett_as_stated
 
+    import pandas as pd
+
+    runs = pd.read_csv(reference_numbers()).set_index("setting")
     return {"probability densities": brockett_as_stated().to_dict(),
-            "agent counts per volume": brockett_as_stated("agents").to_dict()}
+            "agent counts per volume": brockett_as_stated("agents").to_dict(),
+            "moving at t = 100 s in the reference runs (data/), mean, sd, seeds":
+                {k: [float(runs.moving_mean[k]), float(runs.moving_sd[k]), int(runs.runs[k])]
+                 for k in runs.index if k.startswith("brockett-interacting")}}
 
 
 @erratum("E-62-moving", location="l.1165", title="62 agents moving on S^2: k is not given",
          claim="Only 62 agents are in motion at t = 100 s (N_p = 1000, eps = 0.1).",
          finding="k is not stated. 62 of 1000 still moving requires k >= 0.011 for densities of the normalized area "
-                 "(0.14 for the area, 1.1e-5 for agent counts); the reproduction's sweep finds about 60 moving at "
-                 "k = 0.1 (normalized area), none at larger k.", status="erratum")
+                 "(0.14 for the area, 1.1e-5 for agent counts). Reference runs at k = 0.1 (normalized area, 10 seeds): "
+                 "58.0 +- 4.7 moving; k = 0.03 leaves about 235 moving, and agent-count densities with k >= 1 leave none.",
+         status="erratum")
 def sixty_two() -> dict:
     from ..examples.reachability import sphere_minimal_k
 
+    import pandas as pd
+
+    runs = pd.read_csv(reference_numbers()).set_index("setting")
     return {"minimal k, normalized area": sphere_minimal_k("normalized area"), "minimal k, area": sphere_minimal_k("area"),
-            "minimal k, agent counts (normalized area)": sphere_minimal_k("normalized area") / 1000}
+            "minimal k, agent counts (normalized area)": sphere_minimal_k("normalized area") / 1000,
+            "moving at t = 100 s in the reference runs (k = 0.1), mean, sd, seeds":
+                [float(runs.moving_mean["sphere-interacting"]), float(runs.moving_sd["sphere-interacting"]),
+                 int(runs.runs["sphere-interacting"])]}
 
 
 @erratum("E-L1-comparison", location="l.1106", title="'The L1 norm at 100 s is smaller with interaction': not like for like",
          claim="The L1 norm at t = 100 s is smaller with agent interactions (Fig. L1inin) than without (Fig. L1nonin).",
          finding="The figures compare N = 1,000 stopped agents with N = 10,000 moving agents against different targets "
                  "(no floor vs floor 0.001). The histogram L1 of N i.i.d. draws from the target (the sampling floor) "
-                 "scales like N^{-1/2}, so the comparison is dominated by N. The numbers table compares both at N = 1,000 "
-                 "under the same estimator.")
+                 "scales like N^{-1/2}, so the comparison is dominated by N. Under the 10^3-cell estimator the claim is "
+                 "not reproduced: at equal N = 1,000 the two L1 values at 100 s agree within one seed-to-seed sd "
+                 "(0.387 +- 0.02 with interaction, stopped agents counted out of N; 0.377 +- 0.02 without; 10 and 3 "
+                 "seeds), and at the paper's sizes it is reversed (0.162 without, N = 10,000), as the floors predict.")
 def l1_comparison() -> dict:
+    import pandas as pd
+
     from ..particles.ensemble import cell_masses, regular_cells, sampling_floor
     from ..targets import brockett_balls
 
@@ -98,7 +116,21 @@ def l1_comparison() -> dict:
     for floor in (0.001, 0.0):
         p = cell_masses(cells, brockett_balls(floor=floor))
         out[f"floor {floor}"] = {N: sampling_floor(p, N).mean for N in (1000, 10_000)}
-    return {"sampling floor of the 10^3-cell L1 estimator (target floor -> N -> floor)": out}
+    runs = pd.read_csv(reference_numbers()).set_index("setting")
+    keys = ("brockett-interacting: densities in agents per unit volume, D = 20", "brockett at the interacting example's N",
+            "brockett at the paper's N")
+    return {"sampling floor of the 10^3-cell L1 estimator (target floor -> N -> floor)": out,
+            "L1 at t = 100 s in the reference runs (data/), mean, sd, seeds, N":
+                {k: [float(runs.l1_mean[k]), float(runs.l1_sd[k]), int(runs.runs[k]), int(runs.N[k])] for k in keys}}
+
+
+def reference_numbers():
+    """The reference summaries of the Section V runs in data/ (full mode when present, else quick)."""
+    from pathlib import Path
+
+    data = Path(__file__).resolve().parents[2] / "data"
+    full = data / "section5_numbers_full.csv"
+    return full if full.exists() else data / "section5_numbers_quick.csv"
 
 
 @erratum("E-eps-self-term", location="l.1111", title="'eps = 0.1: the agents did not converge but remained in motion'",

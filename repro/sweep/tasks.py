@@ -43,7 +43,7 @@ from typing import Any, Callable, Mapping
 from ..errors import ReproInputError, require_choice, require_count, require_positive_scalar
 
 #: modules of the project that register tasks; add yours here (imported by ``load_all``)
-TASK_MODULES: list[str] = ["repro.sweep.linear"]
+TASK_MODULES: list[str] = ["repro.sweep.linear", "repro.sweep.examples"]
 
 KINDS = (bool, int, float, str)
 
@@ -151,6 +151,9 @@ def task(name: str, *, params: Mapping[str, Param | Any], outputs: tuple[str, ..
         if "." in fn.__qualname__:
             raise ValueError(f"task {name!r}: {fn.__qualname__} must be a module-level function")
         declared = {k: (v if isinstance(v, Param) else Param(type(v), v)) for k, v in params.items()}
+        clash = sorted(set(outputs or ()) & (set(declared) | {"key", "replicate"}))
+        if clash:
+            raise ValueError(f"task {name!r}: outputs {clash} clash with the table's parameter columns")
         doc = description if description is not None else (fn.__doc__ or "").strip().split("\n\n")[0]
         TASKS[name] = Task(name, fn, declared, tuple(outputs) if outputs is not None else None, str(version),
                            " ".join(doc.split()), fn.__module__)
