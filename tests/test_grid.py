@@ -181,3 +181,25 @@ def test_bad_input_is_one_line(lattice, bad):
         bad(lattice)
     msg = str(exc.value)
     assert msg and "\n" not in msg
+
+
+def test_threaded_csr_matvec_is_scipy_bit_for_bit_for_any_thread_count():
+    """The parallel path (>= PARALLEL_MIN_NNZ nonzeros): rows summed in index order, as scipy does."""
+    import numba
+    import scipy.sparse as sps
+
+    from repro.grid.kernels import PARALLEL_MIN_NNZ
+
+    rng = np.random.default_rng(3)
+    M = sps.random(60_000, 60_000, density=6e-5, format="csr", random_state=rng) + sps.identity(60_000, format="csr")
+    M.sort_indices()
+    assert M.nnz >= PARALLEL_MIN_NNZ
+    x = rng.standard_normal(60_000)
+    ref = M @ x
+    old = numba.get_num_threads()
+    try:
+        for threads in sorted({1, old}):
+            numba.set_num_threads(threads)
+            assert np.array_equal(CSRMatVec(M)(x), ref)
+    finally:
+        numba.set_num_threads(old)

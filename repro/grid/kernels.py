@@ -11,24 +11,29 @@ import numpy as np
 import scipy.sparse as sps
 
 
-@nb.njit(parallel=True, cache=True, fastmath=False)
-def _csr_matvec(indptr, indices, data, x, out):
-    n = out.shape[0]
-    for i in nb.prange(n):
+@nb.njit(cache=True, fastmath=False, inline="always")
+def _rows(indptr, indices, data, x, out, lo, hi):
+    """out[i] = sum_p data[p] x[indices[p]] for rows lo <= i < hi.  The column indices are
+    unsigned, so numba emits no negative-index wraparound test in the inner loop."""
+    start = indptr[lo]
+    for i in range(lo, hi):
+        end = indptr[i + 1]
         acc = 0.0
-        for p in range(indptr[i], indptr[i + 1]):
+        for p in range(start, end):
             acc += data[p] * x[indices[p]]
         out[i] = acc
+        start = end
+
+
+@nb.njit(parallel=True, cache=True, fastmath=False)
+def _csr_matvec(indptr, indices, data, x, out, chunks):
+    for c in nb.prange(chunks.shape[0] - 1):
+        _rows(indptr, indices, data, x, out, chunks[c], chunks[c + 1])
 
 
 @nb.njit(cache=True, fastmath=False)
 def _csr_matvec_serial(indptr, indices, data, x, out):
-    n = out.shape[0]
-    for i in range(n):
-        acc = 0.0
-        for p in range(indptr[i], indptr[i + 1]):
-            acc += data[p] * x[indices[p]]
-        out[i] = acc
+    _rows(indptr, indices, data, x, out, 0, out.shape[0])
 
 
 #: below this many nonzeros a parallel region costs more than it saves
@@ -41,11 +46,15 @@ class CSRMatVec:
     def __init__(self, M: sps.spmatrix) -> None:
         M = sps.csr_matrix(M, dtype=np.float64)
         M.sort_indices()
-        idx_t = np.int32 if M.nnz < 2**31 and M.shape[1] < 2**31 else np.int64
-        self.indptr = M.indptr.astype(idx_t)
-        self.indices = M.indices.astype(idx_t)
+        self.indptr = M.indptr.astype(np.int64)
+        self.indices = M.indices.astype(np.uint32 if M.shape[1] < 2**32 else np.uint64)
         self.data = np.ascontiguousarray(M.data)
         self.shape = M.shape
+        # two row blocks per thread, balanced by nonzeros (each row is summed in a fixed order,
+        # so the product does not depend on the thread count)
+        k = 2 * nb.get_num_threads()
+        self._chunks = np.unique(np.searchsorted(self.indptr, np.linspace(0, self.nnz, k + 1), side="left").clip(0, M.shape[0]))
+        self._chunks[0], self._chunks[-1] = 0, M.shape[0]
 
     @property
     def nnz(self) -> int:
@@ -53,14 +62,16 @@ class CSRMatVec:
 
     def bytes_per_product(self) -> int:
         """Compulsory memory traffic of one product: values, indices, row pointers, x and y."""
-        isz = self.indices.itemsize
-        return int(self.nnz * (8 + isz) + (self.shape[0] + 1) * isz + 8 * self.shape[1] + 8 * self.shape[0])
+        return int(self.nnz * (8 + self.indices.itemsize) + (self.shape[0] + 1) * self.indptr.itemsize
+                   + 8 * self.shape[1] + 8 * self.shape[0])
 
     def __call__(self, x: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
         if out is None:
             out = np.empty(self.shape[0])
-        kernel = _csr_matvec if self.nnz >= PARALLEL_MIN_NNZ else _csr_matvec_serial
-        kernel(self.indptr, self.indices, self.data, x, out)
+        if self.nnz >= PARALLEL_MIN_NNZ:
+            _csr_matvec(self.indptr, self.indices, self.data, x, out, self._chunks)
+        else:
+            _csr_matvec_serial(self.indptr, self.indices, self.data, x, out)
         return out
 
 
