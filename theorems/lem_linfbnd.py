@@ -21,7 +21,7 @@ from repro.semilinear.linear_nonauto import PiecewiseConstant, solve_coupled, su
 
 from .cases import Case
 from .registry import Outcome, register
-from .semilinear_inputs import fit_slope, growth_ratios, magnitudes, pairs, rates
+from .semilinear_inputs import fit_slope, growth_bound, growth_ratios, magnitudes, pairs, rates
 from .strategies import explore
 
 LABEL = "lem:linfbnd"
@@ -44,6 +44,12 @@ def coefficient(case: Case, pa, seed: int, c: float, spike: bool = False):
     return a
 
 
+def _averages(case: Case, a1, a2, N: int) -> tuple[PiecewiseConstant, PiecewiseConstant]:
+    """a_1^N, a_2^N: the piecewise averages of a_1, a_2 over N equal pieces of [0, T]."""
+    n = case.graph.n
+    return PiecewiseConstant.from_function(a1, T_END, N, n), PiecewiseConstant.from_function(a2, T_END, N, n)
+
+
 def _strategy():
     return st.tuples(rates(), rates(), pairs(), magnitudes(0.1, 10.0), st.integers(0, 2**32 - 1))
 
@@ -57,26 +63,22 @@ def bound(case: Case, control: bool) -> Outcome:
     g = case.graph
     op = assemble(g)
     times = np.concatenate([[0.0], np.geomspace(1e-3, 1.0, 8) * T_END])
-    expos = []
 
     def measure(x):
         pa1, pa2, pair, c, seed = x
         a1 = coefficient(case, pa1, seed, c)
         a2 = coefficient(case, pa2, seed + 1, c, spike=control)
-        worst = 0.0
+        worst, expos = 0.0, []
         for N in (8, 32):
-            A1 = PiecewiseConstant.from_function(a1, T_END, N, g.n)
-            A2 = PiecewiseConstant.from_function(a2, T_END, N, g.n)
+            A1, A2 = _averages(case, a1, a2, N)
             for y1, y2 in (pair.realize(g), (np.ones(g.n), np.ones(g.n))):  # drawn data and the constant (1, 1)
                 Y1, Y2 = solve_coupled(op, A1, A2, y1, y2, times)
                 r, e = growth_ratios(times, Y1, Y2, c, y1, y2)
                 worst = max(worst, r)
                 expos.append(e)
-        return worst
+        return worst, expos
 
-    ex = explore(_strategy(), measure, examples=3)
-    return Outcome(ex.worst, 1.0 + 1e-12, {"max_ratio": ex.worst, "max_exponent_fraction": max(expos),
-                                           "worst_example": repr(ex.example)})
+    return growth_bound(_strategy(), measure, examples=3)
 
 
 @register(LABEL, "approximation", title=TITLE, hypotheses=H, assumptions=("asmp2",), sense=">=",
@@ -96,9 +98,7 @@ def approximation(case: Case, control: bool) -> Outcome:
         y1, y2 = pair.realize(g)
 
         def run(N):
-            A1 = PiecewiseConstant.from_function(a1, T_END, N, g.n)
-            A2 = PiecewiseConstant.from_function(a2, T_END, N, g.n)
-            return solve_coupled(op, A1, A2, y1, y2, times)
+            return solve_coupled(op, *_averages(case, a1, a2, N), y1, y2, times)
 
         R1, R2 = run(128)
         levels = (4, 8, 16, 32)

@@ -9,12 +9,9 @@ probability density), which leaves at least 0.2 of the mass moving forever."""
 
 from __future__ import annotations
 
-from repro.semilinear.solver import solve
-
 from .cases import Case
 from .registry import Outcome, register
-from .semilinear_inputs import DT_LONG, long_horizon, long_time_inputs, realize, scaled_target, spectral_gap
-from .strategies import explore
+from .semilinear_inputs import long_time_check
 
 LABEL = "lem:linfconvpos"
 TITLE = "The moving mass vanishes: ||y_1(t)||_1 -> 0 and ||y_2(t)||_1 -> 1"
@@ -23,22 +20,12 @@ H = ("y^0 >= 0 in L^inf, ||y^0||_1 = 1", "y^d a probability density", "r_i admis
 
 def _check(case: Case, control: bool, T0: float, tol: float, k_lo: float, examples: int) -> Outcome:
     g = case.graph
-    T = long_horizon(g, T0)
-    dt = DT_LONG * T / T0  # 100 steps at T0 = 20, 1500 at T0 = 300
-    rows = []
 
-    def measure(x):
-        model, y1, y2 = realize(g, x)
-        if control:
-            model = scaled_target(model, 0.8)
-        tr = solve(model, y1, y2, [0.0, T / 4, T / 2, T], dt)
+    def measure(model, tr, r):
         moving = [g.integrate(a) for a in tr.y1]
-        rows.append({"moving_mass": moving, "stopped_mass_T": g.integrate(tr.y2[-1]), "kind": x[2].kind, "k": [x[2].k1, x[2].k2]})
-        return moving[-1]
+        return moving[-1], {"moving_mass": moving, "stopped_mass_T": g.integrate(tr.y2[-1]), "kind": r.kind, "k": [r.k1, r.k2]}
 
-    ex = explore(long_time_inputs(k_lo), measure, examples=examples)
-    return Outcome(ex.worst, tol, {"T": T, "dt": dt, "spectral_gap": spectral_gap(g), "tolerance": tol, "runs": rows,
-                                   "worst_example": repr(ex.example)})
+    return long_time_check(g, control, T0, tol, k_lo, examples, lambda T: [0.0, T / 4, T / 2, T], measure)
 
 
 @register(LABEL, "limit", title=TITLE, hypotheses=H, assumptions=("asmp2",), sense="<=",

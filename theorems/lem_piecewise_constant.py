@@ -13,7 +13,7 @@ from hypothesis import strategies as st
 from .cases import Case
 from .lem_Linffbnd import measure_growth, strategy
 from .registry import Outcome, register
-from .strategies import explore
+from .semilinear_inputs import growth_bound
 
 LABEL = "lem:piecewise-constant"
 TITLE = "L-infinity growth bound e^{ct} for piecewise-constant-in-time rates"
@@ -25,14 +25,9 @@ H = ("a_1, a_2 >= 0, piecewise constant in time, ||a_i(t)||_inf <= c", "y^0 in L
           quantity="max over drawn rates, pieces, y^0 and records t in [0, 2] of ||y(t)||_inf / (e^{ct} ||y^0||_inf)",
           control="a_1 = -c on the first piece (a negative rate)")
 def bound(case: Case, control: bool) -> Outcome:
-    expos = []
-
     def measure(x):
         inputs, pieces = x
         ratio, expo = measure_growth(case, inputs, pieces, control)
-        expos.append(expo)
-        return ratio
+        return ratio, [expo]
 
-    ex = explore(st.tuples(strategy(), st.integers(2, 8)), measure, examples=4)
-    return Outcome(ex.worst, 1.0 + 1e-12, {"max_ratio": ex.worst, "max_exponent_fraction": max(expos),
-                                           "worst_example": repr(ex.example)})
+    return growth_bound(st.tuples(strategy(), st.integers(2, 8)), measure, examples=4)

@@ -9,7 +9,9 @@ the seeds are fixed (``streams``), so every run gives the same verdict.
 
 from __future__ import annotations
 
-from repro.particles.ensemble import GridCells, regular_cells
+import numpy as np
+
+from repro.particles.ensemble import GridCells, cell_masses, regular_cells
 from repro.particles.rng import Streams
 
 #: family-wise false-failure rate of all statistical particle checks
@@ -42,6 +44,23 @@ def streams(key: str, space: str, *more) -> Streams:
     return Streams(SEED, (key, space) + tuple(more))
 
 
+def uniform_start(case, key: str, n: int, *more) -> tuple[Streams, np.ndarray]:
+    """The fixed streams of one check on the case's space, and n agents drawn uniformly from them."""
+    st = streams(key, case.name, *more)
+    return st, case.space.sample_uniform(st.generator("x0"), n)
+
+
 def box_cells(space, n: int = 8) -> GridCells:
     """An n^3 histogram of the space's box."""
     return regular_cells(space.lo, space.hi, (n, n, n))
+
+
+def box_masses(space, target) -> tuple[GridCells, np.ndarray]:
+    """The 8^3 histogram of the space's box and the exact masses of ``target`` (None: uniform) in its cells."""
+    cells = box_cells(space)
+    return cells, cell_masses(cells, target)
+
+
+def kept(space, run, s: int) -> np.ndarray:
+    """The agents of a run that are alive and in the space at snapshot s."""
+    return run.alive[s] & space.contains(run.positions[s])

@@ -27,6 +27,7 @@ from repro.semilinear.solver import solve
 from .cases import Case
 from .particles_common import ALPHA, streams
 from .registry import Outcome, register
+from .strategies import _unit
 
 NS = (1000, 4000, 16000, 64000)
 REPS = 4
@@ -35,7 +36,7 @@ BAND = (-0.6, -0.4)
 
 def _linear_problem(case: Case):
     g = case.graph
-    u = (g.points - g.points.min(axis=0)) / np.ptp(g.points, axis=0)
+    u = _unit(g.points)
     f = 1.0 + 0.6 * np.cos(np.pi * u[:, 0]) * np.cos(np.pi * u[:, 1])
     f /= g.integrate(f)
     op = assemble(g, 1.0 / f, 1.0 / f)  # the law b = a of Section V
@@ -47,7 +48,7 @@ def _linear_problem(case: Case):
 
 def _semilinear_problem(case: Case):
     g = case.graph
-    u = (g.points - g.points.min(axis=0)) / np.ptp(g.points, axis=0)
+    u = _unit(g.points)
     yd = ((u[:, 0] - 0.7) ** 2 + (u[:, 1] - 0.5) ** 2 < 0.1).astype(float) + 0.2
     yd /= g.integrate(yd)
     k = 200.0 / float(yd.max())

@@ -19,16 +19,14 @@ from __future__ import annotations
 
 import numpy as np
 
-import numpy as np
-
 from repro.particles.coefficients import CosineTarget, So3DiagonalTarget, sample
-from repro.particles.ensemble import cell_masses, chi2_test, l1_distance, sampling_floor
+from repro.particles.ensemble import chi2_test, l1_distance, sampling_floor
 from repro.particles.sde import SDEConfig, simulate
 from repro.spaces import EuclideanBox, HeisenbergBox
 from repro.targets import brockett_balls
 
 from .cases import Case
-from .particles_common import ALPHA, box_cells, streams
+from .particles_common import ALPHA, box_masses, streams, uniform_start
 from .registry import Outcome, register
 
 LABEL = "eq:SDEhol"
@@ -36,7 +34,9 @@ TITLE = "The reflected Stratonovich SDE has the equilibrium of its forward equat
 H = ("u = 0, v = D / f, f >= c > 0", "Stratonovich reading", "zero flux on the box faces", "asmp1")
 
 
-def _chi2_outcome(space, cells, p, run, extra: dict) -> Outcome:
+def _chi2_outcome(space, target, run, extra: dict) -> Outcome:
+    """Pearson's chi^2 of the 8^3 histogram at T against the cell masses of ``target`` (None: uniform)."""
+    cells, p = box_masses(space, target)
     counts = cells.counts(run.positions[-1])
     chi = chi2_test(counts, p)
     n = run.n_agents
@@ -45,6 +45,12 @@ def _chi2_outcome(space, cells, p, run, extra: dict) -> Outcome:
                                        "L1": l1_distance(counts, p), "L1_floor": fl.mean, "alpha": ALPHA,
                                        "mirrors_per_step": run.stats["mirrors"] / max(run.stats["agent_steps"], 1),
                                        **extra})
+
+
+def _from_target(space, st, target, N: int, T: float, **config):
+    """N agents drawn from ``target`` (the claimed stationary law) and run to T with ``SDEConfig(**config)``."""
+    x0 = sample(target, space, st.generator("x0"), N)
+    return simulate(space, x0, [T], SDEConfig(**config), target, st)
 
 
 @register(LABEL, "particles-stationary-uniform", title=TITLE, hypotheses=H[2:], assumptions=("asmp1",),
@@ -57,13 +63,11 @@ def _chi2_outcome(space, cells, p, run, extra: dict) -> Outcome:
                   "n + e_{k+1}/2 (Euclidean box, whose conormal is n)")
 def stationary_uniform(case: Case, control: bool) -> Outcome:
     space = case.space
-    st = streams("stationary-uniform", case.name)
     N, dt, T = 40_000, 2e-3, 1.0
-    x0 = space.sample_uniform(st.generator("x0"), N)
+    st, x0 = uniform_start(case, "stationary-uniform", N)
     boundary = ("normal" if isinstance(space, HeisenbergBox) else "tilted") if control else "conormal"
     run = simulate(space, x0, [T], SDEConfig(dt=dt, boundary=boundary), None, st)
-    cells = box_cells(space)
-    return _chi2_outcome(space, cells, cell_masses(cells, None), run, {"boundary": boundary, "dt": dt})
+    return _chi2_outcome(space, None, run, {"boundary": boundary, "dt": dt})
 
 
 @register(LABEL, "particles-stationary-target", title=TITLE, hypotheses=H, assumptions=("asmp1",),
@@ -82,19 +86,16 @@ def stationary_target(case: Case, control: bool) -> Outcome:
         return _stationary_so3(space, st, control)
     target = CosineTarget(space.lo, space.hi, 0.6, (1, 1, 0))
     N, dt, T = 20_000, 1e-3, 0.5
-    x0 = sample(target, space, st.generator("x0"), N)
     scheme = "ito" if control else "heun"
-    run = simulate(space, x0, [T], SDEConfig(dt=dt, D=1.0 / space.volume, scheme=scheme), target, st)
-    cells = box_cells(space)
-    return _chi2_outcome(space, cells, cell_masses(cells, target), run, {"scheme": scheme, "dt": dt})
+    run = _from_target(space, st, target, N, T, dt=dt, D=1.0 / space.volume, scheme=scheme)
+    return _chi2_outcome(space, target, run, {"scheme": scheme, "dt": dt})
 
 
 def _stationary_so3(space, st, control: bool) -> Outcome:
     target = So3DiagonalTarget(0.5)
     N, dt, T = 20_000, 0.01, 1.0
-    x0 = sample(target, space, st.generator("x0"), N)
     scheme = "ito" if control else "heun"
-    run = simulate(space, x0, [T], SDEConfig(dt=dt, scheme=scheme), target, st)
+    run = _from_target(space, st, target, N, T, dt=dt, scheme=scheme)
     edges = np.linspace(0.0, 3.0, 21)
     stat = lambda A: A[:, 0] ** 2 + A[:, 4] ** 2 + A[:, 8] ** 2  # noqa: E731
     H = space.sample_uniform(st.generator("reference"), 4_000_000)
@@ -127,15 +128,12 @@ def stationary_brockett(case: Case, control: bool) -> Outcome:
     target = brockett_balls()
     D = target.c * (1.0 + target.floor)
     N, dt, T = 20_000, 0.02, 20.0
-    x0 = sample(target, space, st.generator("x0"), N)
     scheme = "ito" if control else "exact"
-    run = simulate(space, x0, [T], SDEConfig(dt=dt, D=D, scheme=scheme), target, st)
-    cells = box_cells(space)
-    p = cell_masses(cells, target)
+    run = _from_target(space, st, target, N, T, dt=dt, D=D, scheme=scheme)
     inside = float(target.indicator(run.positions[-1]).mean())
-    return _chi2_outcome(space, cells, p, run, {"scheme": scheme, "dt": dt, "D": D, "ball_fraction": inside,
-                                                "ball_fraction_target": float(target.c * target.support_volume),
-                                                "surface_crossings_per_step": run.stats["surface_crossings"] / run.stats["agent_steps"],
-                                                "clipped_steps": run.stats["clipped_steps"]})
+    return _chi2_outcome(space, target, run, {"scheme": scheme, "dt": dt, "D": D, "ball_fraction": inside,
+                                              "ball_fraction_target": float(target.c * target.support_volume),
+                                              "surface_crossings_per_step": run.stats["surface_crossings"] / run.stats["agent_steps"],
+                                              "clipped_steps": run.stats["clipped_steps"]})
 
 

@@ -16,11 +16,11 @@ import numpy as np
 from scipy import stats
 
 from repro.particles.coefficients import CosineTarget
-from repro.particles.ensemble import cell_masses, l1_distance, sampling_floor
+from repro.particles.ensemble import l1_distance, sampling_floor
 from repro.particles.sde import SDEConfig, simulate
 
 from .cases import Case
-from .particles_common import ALPHA, box_cells, streams
+from .particles_common import ALPHA, box_cells, box_masses, kept, uniform_start
 from .registry import Outcome, register
 
 
@@ -32,11 +32,10 @@ from .registry import Outcome, register
           control="an absorbing boundary (agents that reach a face are removed): the particle twin of a leaky boundary")
 def particles_mass(case: Case, control: bool) -> Outcome:
     space = case.space
-    st = streams("mass", case.name)
     N = 10_000
-    x0 = space.sample_uniform(st.generator("x0"), N)
+    st, x0 = uniform_start(case, "mass", N)
     run = simulate(space, x0, [0.1, 0.2, 0.4], SDEConfig(dt=2e-3, boundary="absorb" if control else "conormal"), None, st)
-    inside = [float((run.alive[s] & space.contains(run.positions[s])).sum()) / N for s in range(len(run.times))]
+    inside = [float(kept(space, run, s).sum()) / N for s in range(len(run.times))]
     return Outcome(max(abs(v - 1.0) for v in inside), 0.0, {"fraction_inside": inside, "N": N})
 
 
@@ -49,11 +48,10 @@ def particles_mass(case: Case, control: bool) -> Outcome:
           control="a = b = 1/f with f = (1 + 0.6 cos cos)/|Omega| (law b = a): the density rises towards max f = 1.6 M")
 def particles_linf(case: Case, control: bool) -> Outcome:
     space = case.space
-    st = streams("linf", case.name)
     N = 40_000
     target = CosineTarget(space.lo, space.hi, 0.6, (1, 1, 0)) if control else None
     D = 1.0 / space.volume if control else 1.0
-    x0 = space.sample_uniform(st.generator("x0"), N)
+    st, x0 = uniform_start(case, "linf", N)
     times = [0.25, 0.5, 1.0]
     run = simulate(space, x0, times, SDEConfig(dt=2e-3, D=D), target, st)
     cells = box_cells(space)
@@ -80,18 +78,16 @@ def particles_linf(case: Case, control: bool) -> Outcome:
           control="only X_1 is driven (its brackets do not span): the x2-distribution never changes")
 def particles_L1_decay(case: Case, control: bool) -> Outcome:
     space = case.space
-    st = streams("L1-decay", case.name)
     target = CosineTarget(space.lo, space.hi, 0.6, (1, 1, 0))
     N = 10_000
-    x0 = space.sample_uniform(st.generator("x0"), N)
+    st, x0 = uniform_start(case, "L1-decay", N)
     lo, hi = np.asarray(space.lo), np.asarray(space.hi)
     x0[:, :2] = lo[:2] + (x0[:, :2] - lo[:2]) / 4.0
     T = 0.64 if case.name == "euclidean" else 4.8
     times = [T / 8, T / 4, T / 2, T]
     cfg = SDEConfig(dt=2e-3, D=1.0 / space.volume, fields="first" if control else "all")
     run = simulate(space, x0, times, cfg, target, st)
-    cells = box_cells(space)
-    p = cell_masses(cells, target)
+    cells, p = box_masses(space, target)
     L1 = [l1_distance(cells.counts(run.positions[s]), p) for s in range(len(times))]
     fl = sampling_floor(p, N, st.generator("floor"), reps=400)
     z = (L1[-1] - fl.mean) / fl.sd

@@ -24,7 +24,7 @@ from repro.semilinear.reactions import PaperLinear, TwoSided
 from repro.targets import UnionTarget
 
 from .cases import Case
-from .particles_common import streams
+from .particles_common import kept, streams, uniform_start
 from .registry import Outcome, register
 
 N, EPS, K, DT, T = 2000, 0.3, 2000.0, 2e-3, 2.4
@@ -47,7 +47,6 @@ def _run(case: Case, variant: str):
     if key in _RUNS:
         return _RUNS[key]
     space = case.space
-    st = streams("hybrid-sphere", case.name, variant)
     k = K * space.volume / (4.0 * np.pi)
     r1, r2 = PaperLinear("left", k=k), PaperLinear("right", k=k)
     if variant == "two-sided":
@@ -56,7 +55,7 @@ def _run(case: Case, variant: str):
     target = lambda x: mass * sphere_target(x, space.volume)  # noqa: E731
     literal = {"density_from": "all", "self_count": True} if variant == "all-agents" else {}
     cfg = HybridConfig(dt=DT, eps=EPS, r1=r1, r2=r2, D=1.0, **literal)
-    x0 = space.sample_uniform(st.generator("x0"), N)
+    st, x0 = uniform_start(case, "hybrid-sphere", N, variant)
     run = simulate_hybrid(space, target, x0, np.ones(N, bool), TIMES, cfg, st)
     _RUNS[key] = run
     return run
@@ -68,15 +67,16 @@ def _cells_and_mass(space):
 
 
 H4 = ("y^d >= 0 with integral 1", "r_1, r_2 one-sided, Lipschitz", "asmp2")
+#: what the three sphere checks share
+SPHERE = dict(hypotheses=H4, assumptions=("asmp2",), spaces=("sphere",), sense="<=", slow=True)
 
 
 @register("lem:linfconvpos", "particles-moving-fraction", title="The moving fraction of the switching diffusion vanishes",
           statement=f"The fraction of moving agents, ||y_1||_1 in the particle system, falls to the kernel-noise level: "
                     f"at T = {T} it is below {MOVING_ALLOWANCE} + 3 sqrt({MOVING_ALLOWANCE}/N) (the declared allowance for "
                     "restarts triggered by the noise of rho~, plus its binomial spread).",
-          hypotheses=H4, assumptions=("asmp2",), spaces=("sphere",), sense="<=",
           quantity="fraction of moving agents at T",
-          control="a target of mass 0.8 (0.8 y^d): at least 20% of the agents can never stop", slow=True)
+          control="a target of mass 0.8 (0.8 y^d): at least 20% of the agents can never stop", **SPHERE)
 def moving_fraction(case: Case, control: bool) -> Outcome:
     run = _run(case, "mass-0.8" if control else "main")
     frac = [float(run.moving[s].mean()) for s in range(len(TIMES))]
@@ -88,10 +88,9 @@ def moving_fraction(case: Case, control: bool) -> Outcome:
           statement=f"||y_1||_1 + ||y_2 - y^d||_1, estimated by the moving fraction plus the L1 distance of the stopped "
                     f"agents' histogram (cell masses over all N agents) to y^d, is at T = {T} no larger than the sampling "
                     "floor: the mean L1 of N i.i.d. draws from y^d plus 3 of its standard deviations.",
-          hypotheses=H4, assumptions=("asmp2",), spaces=("sphere",), sense="<=",
           quantity="L1 distance of the particle state to (0, y^d) at T",
           control="the feedback of the text's literal sum over all agents, own term included (an estimate of "
-                  "y_1 + y_2, not of y_2 as K_i(y) = F_i(y_2) requires)", slow=True)
+                  "y_1 + y_2, not of y_2 as K_i(y) = F_i(y_2) requires)", **SPHERE)
 def particles_L1(case: Case, control: bool) -> Outcome:
     run = _run(case, "all-agents" if control else "main")
     cells, p = _cells_and_mass(case.space)
@@ -105,9 +104,8 @@ def particles_L1(case: Case, control: bool) -> Outcome:
           statement="From y_2(0) = 0 < y^d the mean field never restarts an agent (y_2 <= y^d, so r_2 = 0 throughout); in "
                     "the particle system restarts come only from the kernel noise: they are at most "
                     f"{RESTART_ALLOWANCE} of the stops over [0, T] (declared allowance).",
-          hypotheses=H4, assumptions=("asmp2",), spaces=("sphere",), sense="<=",
           quantity="restarts / stops over [0, T]",
-          control="r_1 = r_2 = k |z| supported on both sides: agents restart wherever rho~ differs from y^d", slow=True)
+          control="r_1 = r_2 = k |z| supported on both sides: agents restart wherever rho~ differs from y^d", **SPHERE)
 def particles_monotone(case: Case, control: bool) -> Outcome:
     run = _run(case, "two-sided" if control else "main")
     stops, starts = run.switches.sum(axis=0)
@@ -123,18 +121,17 @@ def particles_monotone(case: Case, control: bool) -> Outcome:
           control="an absorbing boundary for the moving agents (the particle twin of a leaky boundary)")
 def particles_positivity(case: Case, control: bool) -> Outcome:
     space = case.space
-    st = streams("hybrid-solpo", case.name)
     lo, hi = np.asarray(space.lo), np.asarray(space.hi)
     c = tuple(0.5 * (lo + hi))
     target = UnionTarget((c,), 0.25 * float(np.min(hi - lo)), 0.0, space.volume, "ball")
     n = 1000
     cfg = HybridConfig(dt=1e-3, eps=0.1 * float(np.min(hi - lo)), r1=PaperLinear("left", k=5.0 / target.c),
                        r2=PaperLinear("right", k=5.0 / target.c), boundary="absorb" if control else "conormal")
-    run = simulate_hybrid(space, target, space.sample_uniform(st.generator("x0"), n), np.ones(n, bool), (0.05, 0.1, 0.2),
-                          cfg, st)
+    st, x0 = uniform_start(case, "hybrid-solpo", n)
+    run = simulate_hybrid(space, target, x0, np.ones(n, bool), (0.05, 0.1, 0.2), cfg, st)
     worst = 0.0
     for s in range(len(run.times)):
-        ok = run.alive[s] & space.contains(run.positions[s])
+        ok = kept(space, run, s)
         moving, stopped = int((ok & run.moving[s]).sum()), int((ok & ~run.moving[s]).sum())
         worst = max(worst, abs((moving + stopped) / n - 1.0) + (1.0 if min(moving, stopped) < 0 else 0.0))
     return Outcome(worst, 0.0, {"N": n, "moving_fraction": [float(m.mean()) for m in run.moving]})

@@ -19,6 +19,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from functools import cached_property, lru_cache
+from typing import Any, Callable
 
 import numpy as np
 import scipy.sparse as sps
@@ -30,10 +31,12 @@ from repro.grid.spectrum import low_spectrum
 from repro.semilinear.linear_nonauto import PiecewiseConstant
 from repro.semilinear.model import ClosedLoop
 from repro.semilinear.reactions import PaperLinear, Reaction, SmoothSaturating
+from repro.semilinear.solver import Trajectory, solve
 from repro.targets import UnionTarget
 
 from .controls import boundary_nodes, leaky
-from .strategies import DensitySpec, _unit, densities, unit_floats
+from .registry import Outcome
+from .strategies import DensitySpec, _unit, densities, explore, unit_floats
 
 
 @dataclass(frozen=True)
@@ -237,6 +240,34 @@ def scaled_target(model: ClosedLoop, mass: float) -> ClosedLoop:
     return ClosedLoop(model.graph, mass * model.yd, model.r1, model.r2, model.operator, unit_mass=False)
 
 
+def long_time_check(graph: WeightedGraph, control: bool, T0: float, tol: float, k_lo: float, examples: int,
+                    times: Callable[[float], Any], measure: Callable[[ClosedLoop, Trajectory, ReactionSpec], tuple[float, dict]],
+                    summary: Callable[[list[dict]], dict] | None = None) -> Outcome:
+    """A long-time limit at a stated horizon (lem:linfconvpos, thm:L1-GAS).
+
+    Closed loops drawn by ``long_time_inputs(k_lo)`` run to T = long_horizon(graph, T0) with the
+    splitting step DT_LONG T / T0 and are recorded at ``times(T)``; the control scales y^d to
+    mass 0.8.  ``measure(model, trajectory, reactions)`` gives the figure of one run and its row
+    of details; the outcome is the largest figure against ``tol``, with every row and the
+    entries of ``summary(rows)`` among the details.
+    """
+    T = long_horizon(graph, T0)
+    dt = DT_LONG * T / T0  # 100 steps at T0 = 20, 1500 at T0 = 300
+    rows = []
+
+    def run(x):
+        model, y1, y2 = realize(graph, x)
+        if control:
+            model = scaled_target(model, 0.8)
+        value, row = measure(model, solve(model, y1, y2, times(T), dt), x[2])
+        rows.append(row)
+        return value
+
+    ex = explore(long_time_inputs(k_lo), run, examples=examples)
+    return Outcome(ex.worst, tol, {"T": T, "dt": dt, "spectral_gap": spectral_gap(graph), "tolerance": tol, "runs": rows,
+                                   "worst_example": repr(ex.example), **(summary(rows) if summary else {})})
+
+
 @dataclass(frozen=True)
 class RateSpec:
     """A nonnegative rate field a(x) = c s(x), s in [0, 1]: constant, smooth, rough, a jump,
@@ -304,6 +335,25 @@ def growth_ratios(times: np.ndarray, Y1: np.ndarray, Y2: np.ndarray, c: float, y
     pos = times > 0
     expo = float(np.max(np.log(norms[pos] / n0) / (c * times[pos]))) if np.any(pos) else 0.0
     return ratio, expo
+
+
+def growth_bound(strategy: st.SearchStrategy, measure: Callable[[Any], tuple[float, list[float]]], examples: int) -> Outcome:
+    """The bound ||y(t)||_inf <= e^{ct} ||y^0||_inf (eqs. linfgro, linfgrores) over drawn inputs.
+
+    ``measure(x)`` gives the largest ratio ||y(t)||_inf / (e^{ct} ||y^0||_inf) of one input and
+    the fractions of the exponent its runs used (see :func:`growth_ratios`); the outcome is the
+    largest ratio against 1 (up to rounding), with the largest fraction used.
+    """
+    expos = []
+
+    def run(x):
+        ratio, used = measure(x)
+        expos.extend(used)
+        return ratio
+
+    ex = explore(strategy, run, examples=examples)
+    return Outcome(ex.worst, 1.0 + 1e-12, {"max_ratio": ex.worst, "max_exponent_fraction": max(expos),
+                                           "worst_example": repr(ex.example)})
 
 
 @dataclass(frozen=True)

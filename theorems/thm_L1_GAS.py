@@ -12,12 +12,10 @@ from __future__ import annotations
 import numpy as np
 
 from repro.grid.norms import l1
-from repro.semilinear.solver import solve
 
 from .cases import Case
 from .registry import Outcome, register
-from .semilinear_inputs import DT_LONG, long_horizon, long_time_inputs, realize, scaled_target, spectral_gap
-from .strategies import explore
+from .semilinear_inputs import long_time_check
 
 LABEL = "thm:L1-GAS"
 TITLE = "L1 global asymptotic stability of (0, y^d), also for targets with zero regions"
@@ -26,25 +24,15 @@ H = ("y^0 >= 0 in L^inf, ||y^0||_1 = 1", "y^d a probability density", "r_i admis
 
 def _check(case: Case, control: bool, T0: float, tol: float, k_lo: float, examples: int) -> Outcome:
     g = case.graph
-    T = long_horizon(g, T0)
-    dt = DT_LONG * T / T0  # 100 steps at T0 = 20, 1500 at T0 = 300
-    rows = []
 
-    def measure(x):
-        model, y1, y2 = realize(g, x)
-        if control:
-            model = scaled_target(model, 0.8)
-        tr = solve(model, y1, y2, np.linspace(0.0, T, 9), dt)
+    def measure(model, tr, r):
         dist = [model.distance(a, b) for a, b in zip(tr.y1, tr.y2)]
         d2 = np.array([l1(g, b - model.yd) for b in tr.y2])
-        rows.append({"distance": dist, "y2_distance_increase": float(np.max(np.diff(d2))), "kind": x[2].kind,
-                     "k": [x[2].k1, x[2].k2], "zero_fraction": float(np.mean(model.yd == 0))})
-        return dist[-1]
+        return dist[-1], {"distance": dist, "y2_distance_increase": float(np.max(np.diff(d2))), "kind": r.kind,
+                          "k": [r.k1, r.k2], "zero_fraction": float(np.mean(model.yd == 0))}
 
-    ex = explore(long_time_inputs(k_lo), measure, examples=examples)
-    return Outcome(ex.worst, tol, {"T": T, "dt": dt, "spectral_gap": spectral_gap(g), "tolerance": tol, "runs": rows,
-                                   "worst_example": repr(ex.example),
-                                   "max_y2_distance_increase": max(r["y2_distance_increase"] for r in rows)})
+    return long_time_check(g, control, T0, tol, k_lo, examples, lambda T: np.linspace(0.0, T, 9), measure,
+                           lambda rows: {"max_y2_distance_increase": max(r["y2_distance_increase"] for r in rows)})
 
 
 @register(LABEL, "limit", title=TITLE, hypotheses=H, assumptions=("asmp2",), sense="<=",

@@ -22,6 +22,11 @@ H = ("y^0 in L^inf, y^0 >= 0", "r_i bounded, Lipschitz, supp r_1 = (-inf, 0], su
 T_END = 2.0
 
 
+def _outcome(ex, bound: float) -> Outcome:
+    """The worst drawn figure against ``bound``, with every figure and the run's T and step."""
+    return Outcome(ex.worst, bound, {"worst_example": repr(ex.example), "values": ex.values, "T": T_END, "dt": DT})
+
+
 @register(LABEL, "positivity", title=TITLE, hypotheses=H, assumptions=("asmp2",), sense=">=",
           statement="y_1(t), y_2(t) >= 0 for all t >= 0 when y^0 >= 0.",
           quantity="min over drawn inputs, records t in [0, 2] and nodes of min(y_1, y_2) / max y^0",
@@ -38,8 +43,7 @@ def positivity(case: Case, control: bool) -> Outcome:
             tr = solve(model, y1, y2, record_times(T_END), DT)
         return min(tr.y1.min(), tr.y2.min()) / max(y1.max(), y2.max())
 
-    ex = explore(closed_loop_inputs(5.0, 500.0), measure, examples=4, sense=">=")
-    return Outcome(ex.worst, 0.0, {"worst_example": repr(ex.example), "values": ex.values, "T": T_END, "dt": DT})
+    return _outcome(explore(closed_loop_inputs(5.0, 500.0), measure, examples=4, sense=">="), 0.0)
 
 
 @register(LABEL, "mass", title=TITLE, hypotheses=H, assumptions=("asmp2",), sense="<=",
@@ -56,5 +60,4 @@ def mass(case: Case, control: bool) -> Outcome:
         tr = solve(model, y1, y2, record_times(T_END), DT)
         return max(abs(model.mass(a, b) - 1.0) for a, b in zip(tr.y1, tr.y2))
 
-    ex = explore(closed_loop_inputs(), measure, examples=4)
-    return Outcome(ex.worst, 1e-12, {"worst_example": repr(ex.example), "values": ex.values, "T": T_END, "dt": DT})
+    return _outcome(explore(closed_loop_inputs(), measure, examples=4), 1e-12)

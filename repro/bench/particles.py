@@ -52,6 +52,16 @@ def _faces_np(x, W, lim, lo, hi):
     return np.where(tf < lim, tf, np.inf), k
 
 
+def _to_faces_np(X, V, i, x, W, tf, kf, lo, hi):
+    """Agents i (rows x, W) move by tf W onto their first face kf, and V[i] is mirrored there."""
+    xf = x + tf[:, None] * W
+    for k in range(3):
+        sel = kf == k
+        xf[sel, k] = np.where(W[sel, k] > 0, hi[k], lo[k])
+        V[i[sel]] = _mirror_np(xf[sel], W[sel], k)
+    X[i] = np.clip(xf, lo, hi)
+
+
 def numpy_exact_step(X, region, rng, dt, D, target, lo, hi):
     """One exact Wong-Zakai step (balls crossed exactly, conormal mirrors) for all agents, in NumPy."""
     C = np.asarray(target.centers)
@@ -95,12 +105,7 @@ def numpy_exact_step(X, region, rng, dt, D, target, lo, hi):
         ball = ~done & ~face
         if face.any():
             i = act[face]
-            xf = x[face] + tf[face, None] * W[face]
-            for k in range(3):
-                sel = kf[face] == k
-                xf[sel, k] = np.where(W[face][sel, k] > 0, hi[k], lo[k])
-                V[i[sel]] = _mirror_np(xf[sel], W[face][sel], k)
-            X[i] = np.clip(xf, lo, hi)
+            _to_faces_np(X, V, i, x[face], W[face], tf[face], kf[face], lo, hi)
             budget[i] -= tf[face] / v[face]
             last[i] = -1
         if ball.any():
@@ -127,12 +132,7 @@ def numpy_heun_uniform_step(X, rng, dt, lo, hi):
         X[act[done]] = x[done] + r[done, None] * w[done]
         hit = ~done
         i = act[hit]
-        xf = x[hit] + tf[hit, None] * w[hit]
-        for k in range(3):
-            sel = kf[hit] == k
-            xf[sel, k] = np.where(w[hit][sel, k] > 0, hi[k], lo[k])
-            W[i[sel]] = _mirror_np(xf[sel], w[hit][sel], k)
-        X[i] = np.clip(xf, lo, hi)
+        _to_faces_np(X, W, i, x[hit], w[hit], tf[hit], kf[hit], lo, hi)
         rem[i] = r[hit] - tf[hit]
         act = i
     return X

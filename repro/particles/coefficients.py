@@ -269,6 +269,15 @@ def law_code(law: str, target: CompiledTarget) -> int:
 # ---------------------------------------------------------------- compiled evaluation ---
 
 @nb.njit(cache=True, inline="always")
+def _in_ball(centers, b, x0, x1, x2, R2):
+    """Whether (x0, x1, x2) lies in the open ball b of squared radius R2."""
+    t0 = x0 - centers[b, 0]
+    t1 = x1 - centers[b, 1]
+    t2 = x2 - centers[b, 2]
+    return t0 * t0 + t1 * t1 + t2 * t2 < R2
+
+
+@nb.njit(cache=True, inline="always")
 def ball_index3(params, centers, lut, x0, x1, x2):
     """Index of the ball containing (x0, x1, x2), or -1 (balls are disjoint; 3-d boxes)."""
     R2 = params[2] * params[2]
@@ -280,17 +289,11 @@ def ball_index3(params, centers, lut, x0, x1, x2):
         cell = (j0 * n1 + j1) * n2 + j2
         for q in range(lut[cell, 0]):
             b = lut[cell, 1 + q]
-            t0 = x0 - centers[b, 0]
-            t1 = x1 - centers[b, 1]
-            t2 = x2 - centers[b, 2]
-            if t0 * t0 + t1 * t1 + t2 * t2 < R2:
+            if _in_ball(centers, b, x0, x1, x2, R2):
                 return b
         return -1
     for b in range(centers.shape[0]):
-        t0 = x0 - centers[b, 0]
-        t1 = x1 - centers[b, 1]
-        t2 = x2 - centers[b, 2]
-        if t0 * t0 + t1 * t1 + t2 * t2 < R2:
+        if _in_ball(centers, b, x0, x1, x2, R2):
             return b
     return -1
 

@@ -37,9 +37,9 @@ from ..semilinear.reactions import Reaction
 from ..spaces import Space, Sphere
 from .ensemble import progress_bar
 from .kde import BumpKDE
-from .reflection import REFLECTIONS, absorbed, advance, velocity
+from .reflection import REFLECTIONS, velocity
 from .rng import Streams, chunk_bounds
-from .sde import rotate_point, space_code
+from .sde import displace, rotate_point, space_code
 from .threads import threads_for
 
 DENSITY_FROM = ("stopped", "all")
@@ -128,15 +128,10 @@ def _hybrid_step(space, mode, D, dt, X, moving, alive, q, lo, hi, gens, bounds, 
                 c[i] = sq * rng.standard_normal()
             if space <= 1:
                 velocity(space, x, c, W)
-                if mode == 3:
-                    if absorbed(x, W, 1.0, lo, hi, tmp):
-                        alive[a] = False
-                        moving[a] = False
-                        continue
-                    for k in range(d):
-                        x[k] += W[k]
-                else:
-                    advance(space, mode, x, W, 1.0, lo, hi, tmp, st)
+                if displace(space, mode, x, W, lo, hi, tmp, st):
+                    alive[a] = False
+                    moving[a] = False
+                    continue
                 for k in range(d):
                     X[a, k] = x[k]
             else:

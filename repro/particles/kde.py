@@ -79,14 +79,15 @@ def _cell_coords(p, lo, h, n):
 
 
 @nb.njit(cache=True)
-def _build(src, lo, h, n):
-    """Counting sort of the sources into cells: (order, start) with cell c = [start[c], start[c+1])."""
-    m = src.shape[0]
+def _cell_sort(pts, lo, h, n):
+    """Stable counting sort of points into cells: (order, start), point order[p] the p-th in cell
+    order, cell c = order[start[c]:start[c+1]]."""
+    m = pts.shape[0]
     ncell = n[0] * n[1] * n[2]
     cell = np.empty(m, np.int64)
     count = np.zeros(ncell + 1, np.int64)
     for q in range(m):
-        i, j, k = _cell_coords(src[q], lo, h, n)
+        i, j, k = _cell_coords(pts[q], lo, h, n)
         c = (i * n[1] + j) * n[2] + k
         cell[q] = c
         count[c + 1] += 1
@@ -99,6 +100,14 @@ def _build(src, lo, h, n):
         c = cell[q]
         order[fill[c]] = q
         fill[c] += 1
+    return order, start
+
+
+@nb.njit(cache=True)
+def _build(src, lo, h, n):
+    """Counting sort of the sources into cells: (order, start, sorted sources) with cell c = [start[c], start[c+1])."""
+    m = src.shape[0]
+    order, start = _cell_sort(src, lo, h, n)
     sorted_src = np.empty((m, 3))
     for p in range(m):
         for d in range(3):
@@ -109,23 +118,7 @@ def _build(src, lo, h, n):
 @nb.njit(cache=True)
 def _qorder(qry, lo, h, n):
     """Queries sorted by cell (counting sort), so that neighbouring queries share cache lines."""
-    m = qry.shape[0]
-    ncell = n[0] * n[1] * n[2]
-    cell = np.empty(m, np.int64)
-    count = np.zeros(ncell + 1, np.int64)
-    for q in range(m):
-        i, j, k = _cell_coords(qry[q], lo, h, n)
-        c = (i * n[1] + j) * n[2] + k
-        cell[q] = c
-        count[c + 1] += 1
-    for c in range(ncell):
-        count[c + 1] += count[c]
-    order = np.empty(m, np.int64)
-    for q in range(m):
-        c = cell[q]
-        order[count[c]] = q
-        count[c] += 1
-    return order
+    return _cell_sort(qry, lo, h, n)[0]
 
 
 @nb.njit(parallel=True, cache=True, fastmath=False)

@@ -284,6 +284,23 @@ def step_box(scheme, space, mode, law, D, dt, x, xi, c, W, tmp, grad, kind, para
     velocity(space, x, c, W)
 
 
+@nb.njit(cache=True)
+def displace(space, mode, x, W, lo, hi, tmp, stats):
+    """Move x along x + tau W, tau in [0, 1], with the boundary rule ``mode``.
+
+    Returns True, x unchanged, when the absorbing rule (mode 3) removes the agent (the segment
+    leaves the box); else x is moved (reflected at the faces by ``advance``) and False returned.
+    """
+    if mode == 3:
+        if absorbed(x, W, 1.0, lo, hi, tmp):
+            return True
+        for k in range(x.shape[0]):
+            x[k] += W[k]
+    else:
+        advance(space, mode, x, W, 1.0, lo, hi, tmp, stats)
+    return False
+
+
 @nb.njit(parallel=True, cache=True)
 def _run_box(space, mode, scheme, law, D, dt, nsteps, X, alive, region, lo, hi, kind, params, ctr, lut, gens, bounds,
              stats, nfields):
@@ -401,14 +418,9 @@ def _run_box(space, mode, scheme, law, D, dt, nsteps, X, alive, region, lo, hi, 
                 else:
                     step_box(scheme, space, mode, law, D, dt, x, xi, c, W, tmp, grad, kind, params, ctr, lut, lo, hi,
                              st_pred)
-                    if mode == 3:
-                        if absorbed(x, W, 1.0, lo, hi, tmp):
-                            alive[a] = False
-                            continue
-                        for k in range(d):
-                            x[k] += W[k]
-                    else:
-                        advance(space, mode, x, W, 1.0, lo, hi, tmp, st)
+                    if displace(space, mode, x, W, lo, hi, tmp, st):
+                        alive[a] = False
+                        continue
                 for k in range(d):
                     X[a, k] = x[k]
         for j in range(3):
@@ -622,4 +634,4 @@ def simulate(space: Space, x0, times, config: SDEConfig, target=None, streams: S
 
 
 __all__ = ["SDEConfig", "SDERun", "SCHEMES", "BOUNDARIES", "MANIFOLD_CODES", "simulate", "step_box", "step_exact",
-           "space_code", "field_dot", "rodrigues", "rotate_point", "manifold_field_dot"]
+           "displace", "space_code", "field_dot", "rodrigues", "rotate_point", "manifold_field_dot"]

@@ -206,37 +206,34 @@ class Reaction:
                 "one_sided": bool(self.one_sided), **{k: float(v) for k, v in self.__dict__.items() if k != "side"}}
 
 
-@dataclass(frozen=True)
-class PaperLinear(Reaction):
-    """r(z) = min(k |z|, beta) on the reaction's half-line, 0 elsewhere (eqs. reac/reac2, capped).
+def _capped_linear(k: float, beta: float, u) -> np.ndarray:
+    """min(k u, beta) (finite k)."""
+    return np.minimum(k * np.asarray(u, dtype=np.float64), beta)
 
-    ``beta = inf`` is the paper's literal, unbounded Section V form; ``k = inf`` is the switch
-    r = beta on the open half-line (bounded, not continuous: a negative control).
-    """
+
+def _capped_linear_prime(k: float, beta: float, u) -> np.ndarray:
+    """d/du min(k u, beta) (finite k; 0 where the cap is active)."""
+    return np.where(k * np.asarray(u, dtype=np.float64) < beta, k, 0.0)
+
+
+@dataclass(frozen=True)
+class _GainCap(Reaction):
+    """A reaction with a gain k and a cap beta, both positive numbers (``inf`` allowed where
+    ``_INF_ALLOWED``); by default Lipschitz with constant k and bounded by beta (eq. reacp)."""
 
     k: float = 1.0
-    beta: float = inf
+    beta: float = 1.0
 
-    _CODE = 1
+    #: whether k and beta may be infinite
+    _INF_ALLOWED = False
 
     def __post_init__(self) -> None:
         super().__post_init__()
-        object.__setattr__(self, "k", _require_rate("reaction gain k", self.k, allow_inf=True))
-        object.__setattr__(self, "beta", _require_rate("reaction cap beta", self.beta, allow_inf=True))
-        if self.k == inf and self.beta == inf:
-            raise ReproInputError("k and beta cannot both be infinite")
+        object.__setattr__(self, "k", _require_rate("reaction gain k", self.k, allow_inf=self._INF_ALLOWED))
+        object.__setattr__(self, "beta", _require_rate("reaction cap beta", self.beta, allow_inf=self._INF_ALLOWED))
 
-    def rho(self, u):
-        u = np.asarray(u, dtype=np.float64)
-        if self.k == inf:
-            return np.where(u > 0, self.beta, 0.0)
-        return np.minimum(self.k * u, self.beta)
-
-    def rho_prime(self, u):
-        u = np.asarray(u, dtype=np.float64)
-        if self.k == inf:
-            return np.zeros_like(u)
-        return np.where(self.k * u < self.beta, self.k, 0.0)
+    def _params(self) -> np.ndarray:
+        return np.array([self.k, self.beta, 0.0])
 
     @property
     def lipschitz(self) -> float:
@@ -245,6 +242,37 @@ class PaperLinear(Reaction):
     @property
     def bound(self) -> float:
         return self.beta
+
+
+@dataclass(frozen=True)
+class PaperLinear(_GainCap):
+    """r(z) = min(k |z|, beta) on the reaction's half-line, 0 elsewhere (eqs. reac/reac2, capped).
+
+    ``beta = inf`` is the paper's literal, unbounded Section V form; ``k = inf`` is the switch
+    r = beta on the open half-line (bounded, not continuous: a negative control).
+    """
+
+    beta: float = inf
+
+    _CODE = 1
+    _INF_ALLOWED = True
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        if self.k == inf and self.beta == inf:
+            raise ReproInputError("k and beta cannot both be infinite")
+
+    def rho(self, u):
+        u = np.asarray(u, dtype=np.float64)
+        if self.k == inf:
+            return np.where(u > 0, self.beta, 0.0)
+        return _capped_linear(self.k, self.beta, u)
+
+    def rho_prime(self, u):
+        u = np.asarray(u, dtype=np.float64)
+        if self.k == inf:
+            return np.zeros_like(u)
+        return _capped_linear_prime(self.k, self.beta, u)
 
     @property
     def cap(self) -> float:
@@ -297,21 +325,13 @@ class PaperLinear(Reaction):
 
 
 @dataclass(frozen=True)
-class SmoothSaturating(Reaction):
+class SmoothSaturating(_GainCap):
     """r(z) = beta (1 - exp(-k z^2 / beta)) on the half-line: smooth, r'(0) = 0, r ~ k z^2 near 0.
 
     Bounded by beta, Lipschitz with constant sqrt(2 k beta / e).
     """
 
-    k: float = 1.0
-    beta: float = 1.0
-
     _CODE = 2
-
-    def __post_init__(self) -> None:
-        super().__post_init__()
-        object.__setattr__(self, "k", _require_rate("reaction gain k", self.k, allow_inf=False))
-        object.__setattr__(self, "beta", _require_rate("reaction cap beta", self.beta, allow_inf=False))
 
     def rho(self, u):
         u = np.asarray(u, dtype=np.float64)
@@ -325,20 +345,13 @@ class SmoothSaturating(Reaction):
 
     _KIND = 1
 
-    def _params(self) -> np.ndarray:
-        return np.array([self.k, self.beta, 0.0])
-
     @property
     def lipschitz(self) -> float:
         return sqrt(2.0 * self.k * self.beta / e)
 
-    @property
-    def bound(self) -> float:
-        return self.beta
-
 
 @dataclass(frozen=True)
-class ShiftedLinear(Reaction):
+class ShiftedLinear(_GainCap):
     """r(z) = min(k max(sigma z - delta, 0), beta): support sigma z >= delta.
 
     delta > 0 is a dead zone (r vanishes on (0, delta), so y_2 stops short of y^d);
@@ -346,16 +359,12 @@ class ShiftedLinear(Reaction):
     Both violate supp r_2 = [0, inf) (negative controls).
     """
 
-    k: float = 1.0
-    beta: float = 1.0
     delta: float = 0.0
 
     _CODE = 3
 
     def __post_init__(self) -> None:
         super().__post_init__()
-        object.__setattr__(self, "k", _require_rate("reaction gain k", self.k, allow_inf=False))
-        object.__setattr__(self, "beta", _require_rate("reaction cap beta", self.beta, allow_inf=False))
         try:
             delta = float(self.delta)
         except (TypeError, ValueError):
@@ -393,34 +402,18 @@ class ShiftedLinear(Reaction):
     def one_sided(self) -> bool:
         return self.delta >= 0
 
-    @property
-    def lipschitz(self) -> float:
-        return self.k
-
-    @property
-    def bound(self) -> float:
-        return self.beta
-
 
 @dataclass(frozen=True)
-class TwoSided(Reaction):
+class TwoSided(_GainCap):
     """r(z) = min(k |z|, beta) for every z: supported on both sides (a negative control)."""
-
-    k: float = 1.0
-    beta: float = 1.0
 
     _CODE = 4
 
-    def __post_init__(self) -> None:
-        super().__post_init__()
-        object.__setattr__(self, "k", _require_rate("reaction gain k", self.k, allow_inf=False))
-        object.__setattr__(self, "beta", _require_rate("reaction cap beta", self.beta, allow_inf=False))
-
     def rho(self, u):
-        return np.minimum(self.k * np.asarray(u, dtype=np.float64), self.beta)
+        return _capped_linear(self.k, self.beta, u)
 
     def rho_prime(self, u):
-        return np.where(self.k * np.asarray(u, dtype=np.float64) < self.beta, self.k, 0.0)
+        return _capped_linear_prime(self.k, self.beta, u)
 
     def other_side(self, u):
         return self.rho(u)
@@ -432,28 +425,12 @@ class TwoSided(Reaction):
     def one_sided(self) -> bool:
         return False
 
-    @property
-    def lipschitz(self) -> float:
-        return self.k
-
-    @property
-    def bound(self) -> float:
-        return self.beta
-
 
 @dataclass(frozen=True)
-class SquareRoot(Reaction):
+class SquareRoot(_GainCap):
     """r(z) = min(k sqrt|z|, beta) on the half-line: bounded, one-sided, but not Lipschitz at 0."""
 
-    k: float = 1.0
-    beta: float = 1.0
-
     _CODE = 5
-
-    def __post_init__(self) -> None:
-        super().__post_init__()
-        object.__setattr__(self, "k", _require_rate("reaction gain k", self.k, allow_inf=False))
-        object.__setattr__(self, "beta", _require_rate("reaction cap beta", self.beta, allow_inf=False))
 
     def rho(self, u):
         return np.minimum(self.k * np.sqrt(np.asarray(u, dtype=np.float64)), self.beta)
@@ -465,16 +442,9 @@ class SquareRoot(Reaction):
 
     _KIND = 3
 
-    def _params(self) -> np.ndarray:
-        return np.array([self.k, self.beta, 0.0])
-
     @property
     def lipschitz(self) -> float:
         return inf
-
-    @property
-    def bound(self) -> float:
-        return self.beta
 
 
 @dataclass(frozen=True)
