@@ -13,7 +13,7 @@
 3. :func:`verify_html` checks that the seven Section V figures are images in the built pages
    and that the check report lists every registered check.
 
-The helpers in the second half (:func:`data_dir`, :func:`results`, :func:`table`,
+The functions in the second half (:func:`data_dir`, :func:`results`, :func:`table`,
 :func:`check_report` ...) are what the chapters call to read the data.
 """
 
@@ -182,7 +182,9 @@ def build_dir(out: str | Path | None) -> Path:
     return (BOOK if out is None else Path(out).resolve()) / "_build"
 
 
-_PROBLEM = re.compile(r"(WARNING|ERROR|CRITICAL|Exception|Traceback|Execution Failed)", re.I)
+#: lines of the build log that report a problem (Sphinx's warnings and errors, failed cells); the
+#: kernel's own "[IPKernelApp] WARNING" lines about its transport are not
+_PROBLEM = re.compile(r"(^|: )(WARNING|ERROR|CRITICAL|SEVERE):|Execution Failed|CellExecutionError|Exception occurred")
 
 
 def build_html(out: str | Path | None = None, data: str | Path = DEFAULT_DATA, log: Callable[[str], None] | None = None,
@@ -228,7 +230,8 @@ def build_html(out: str | Path | None = None, data: str | Path = DEFAULT_DATA, l
         except subprocess.TimeoutExpired:
             raise ReproInputError(f"the book build took longer than {timeout:g} s; see {log_path}") from None
     text = log_path.read_text(errors="replace")
-    problems = [ln.strip() for ln in text.splitlines() if _PROBLEM.search(ln) and "build succeeded" not in ln]
+    text = re.sub(r"\x1b\[[0-9;]*m", "", text)  # colour codes
+    problems = [ln.strip() for ln in text.splitlines() if _PROBLEM.search(ln)]
     if proc.returncode != 0 or not (html_dir / "index.html").is_file():
         first = problems[0] if problems else "no warning in the log"
         raise ReproInputError(f"the book build failed (exit {proc.returncode}): {first[:300]} (full log: {log_path})")
@@ -384,7 +387,7 @@ def build_book(quick: bool = False, out: str | Path | None = None, data: str | P
     return BookBuild(html_dir, data, record["mode"], wall)
 
 
-# --- helpers the chapters call -------------------------------------------------------------------
+# --- what the chapters call ----------------------------------------------------------------------
 
 def data_dir() -> Path:
     """The data folder of this build (``$REPRO_BOOK_DATA``, else ``book/_generated``)."""
@@ -448,7 +451,47 @@ def bench() -> list[dict[str, Any]]:
     return json.loads((data_dir() / "bench.json").read_text())
 
 
-def png(fig):
+def _value(v: Any) -> str:
+    if isinstance(v, float):
+        return f"{v:.6g}"
+    if isinstance(v, (list, tuple)):
+        return "[" + ", ".join(_value(x) for x in v) + "]"
+    try:
+        import numpy as np
+
+        if isinstance(v, np.ndarray):
+            return _value(v.tolist())
+        if isinstance(v, np.generic):
+            return _value(v.item())
+    except ImportError:  # pragma: no cover
+        pass
+    return str(v)
+
+
+def flatten(evidence: Any, prefix: str = "") -> list[tuple[str, str]]:
+    """(item, value) pairs of a nested evidence dict; nested keys are joined by ' / '."""
+    if not isinstance(evidence, dict):
+        return [(prefix or "value", _value(evidence))]
+    rows: list[tuple[str, str]] = []
+    for k, v in evidence.items():
+        key = f"{prefix} / {k}" if prefix else str(k)
+        if isinstance(v, dict) and v:
+            rows += flatten(v, key)
+        else:
+            rows.append((key, _value(v)))
+    return rows
+
+
+def evidence_html(evidence: Any, seconds: float | None = None) -> str:
+    """An evidence dict as an escaped two-column HTML table (class ``evidence``)."""
+    rows = "".join(f"<tr><td>{html.escape(k)}</td><td><code>{html.escape(v)}</code></td></tr>"
+                   for k, v in flatten(evidence))
+    cap = f"<caption>evidence, computed in {seconds:.2f} s</caption>" if seconds is not None else ""
+    return (f'<div class="evidence-wrapper"><table class="evidence table">{cap}<thead><tr><th>item</th><th>value</th></tr>'
+            f"</thead><tbody>{rows}</tbody></table></div>")
+
+
+def image(fig):
     """A matplotlib figure as a PNG image for a page (drawn with the package's pinned style and
     saving settings, as :func:`repro.plotting.save` does), after which the figure is closed."""
     import io
@@ -465,8 +508,13 @@ def png(fig):
     return Image(data=buf.getvalue(), format="png")
 
 
+def _missing(x: Any) -> bool:
+    """None, or the NaN a pandas column puts in its place."""
+    return x is None or (isinstance(x, float) and x != x)
+
+
 def _fmt(x: Any) -> str:
-    if x is None:
+    if _missing(x):
         return "-"
     if isinstance(x, bool):
         return "yes" if x else "no"
@@ -478,7 +526,7 @@ def _fmt(x: Any) -> str:
 
 
 def _bound(sense: str | None, bound: Any) -> str:
-    if bound is None:
+    if _missing(bound):
         return "-"
     if sense == "in" and isinstance(bound, (list, tuple)) and len(bound) == 2:
         return f"in [{_fmt(bound[0])}, {_fmt(bound[1])}]"
@@ -488,7 +536,7 @@ def _bound(sense: str | None, bound: Any) -> str:
 def _source(src: str | None, repo_href: str | None) -> str:
     """The check's source as 'path:line' relative to the repository (a link when the repository
     is reachable from the HTML folder by a relative path)."""
-    if not src:
+    if _missing(src) or not src:
         return "-"
     path, _, line = src.rpartition(":")
     if not path or not line.isdigit():
@@ -543,25 +591,25 @@ def check_report_html(frame=None) -> str:
     repo_href = os.environ.get(REPO_HREF_ENV)
     head = ["check", "statement", "space", "measured", "bound", "negative control", "control", "result",
             "in hypothesis", "source"]
-    out = [f'<table id="{CHECK_TABLE_ID}" class="check-report table">', "<thead><tr>" +
+    out = ['<div class="check-report-wrapper">', f'<table id="{CHECK_TABLE_ID}" class="check-report table">', "<thead><tr>" +
            "".join(f"<th>{html.escape(h)}</th>" for h in head) + "</tr></thead>", "<tbody>"]
     for r in frame.to_dict("records"):
         status = r["status"]
         cls = {"pass": "check-pass", "FAIL": "check-fail", "control NOT caught": "check-fail"}.get(status, "check-notrun")
-        caught = r["control caught"]
+        caught = None if _missing(r["control caught"]) else bool(r["control caught"])
         control = "-" if caught is None else ("caught" if caught else "NOT caught")
-        if caught is not None and r["control measured"] is not None:
+        if caught is not None and not _missing(r["control measured"]):
             control += f" ({_fmt(r['control measured'])})"
-        hyp = {True: "yes", False: "no", None: "-"}.get(r["in hypothesis"], str(r["in hypothesis"]))
-        result = status + (f": {r['error']}" if r.get("error") else "")
+        hyp = "-" if _missing(r["in hypothesis"]) else ("yes" if r["in hypothesis"] else "no")
+        result = status + (f": {r['error']}" if not _missing(r.get("error")) and r.get("error") else "")
         cells = [r["check"], r["statement"], r["space"], _fmt(r["measured"]), _bound(r["sense"], r["bound"]),
                  r["negative control"], control, result, hyp]
         out.append(f'<tr class="{cls}">' + "".join(f"<td>{html.escape(str(v))}</td>" for v in cells) +
                    f"<td>{_source(r['source'], repo_href)}</td></tr>")
-    out.append("</tbody></table>")
+    out.append("</tbody></table></div>")
     return "\n".join(out)
 
 
 __all__ = ["build_book", "generate", "build_html", "verify_html", "BookBuild", "FIGURES", "figure_id", "DATA_ENV",
-           "data_dir", "mode", "manifest", "png", "results", "table", "checks", "bench", "check_report", "check_report_html",
-           "registered_checks"]
+           "data_dir", "mode", "manifest", "results", "table", "checks", "bench", "image", "flatten", "evidence_html",
+           "check_report", "check_report_html", "registered_checks"]

@@ -67,7 +67,7 @@ def euclidean_order(case: Case, control: bool) -> Outcome:
     err = np.array([np.abs(lam - exact) / exact for lam in lams])  # (levels, K)
     orders = np.array([np.polyfit(np.log(hs), np.log(err[:, k]), 1)[0] for k in range(K)])
     band = (1.8, 2.3)
-    return Outcome(worst_in_band(orders, band), band, {"h": hs, "orders": orders, "finest_rel_error": err[-1],
+    return Outcome(worst_in_band(orders, band), band, {"h": hs, "orders": orders, "rel_error": err, "finest_rel_error": err[-1],
                                                        "exact": exact})
 
 

@@ -1,0 +1,73 @@
+# The companion book of the reproducibility package (Jupyter Book 1.x).
+# Build it with `repro book` (or `repro book --quick`): that command first generates the data
+# the chapters read (book/_generated, passed as $REPRO_BOOK_DATA), then runs
+# `jupyter-book build book -W --keep-going`, so any warning or failed cell fails the build.
+# Nothing here needs the network to build: no launch buttons, comments, analytics or
+# repository links.
+title: "Density stabilization on compact manifolds: the companion book"
+# as in CITATION.cff
+author: The repro-density-stabilization developers
+copyright: "2026"
+logo: ""
+only_build_toc_files: true
+exclude_patterns: [_build, _generated, Thumbs.db, .DS_Store, "**.ipynb_checkpoints"]
+
+execute:
+  # executed at build time; the cache is cleared by `repro book` whenever the data or the
+  # package's code changed (the cache itself only knows the cells' code)
+  execute_notebooks: cache
+  # seconds per cell; the slowest cells (errata evidence, the gap sweep) take well under a minute
+  timeout: 1800
+  allow_errors: false
+  # anything a cell writes to stderr (a Python warning, a stray message) is a build warning,
+  # hence (with -W) a failed build
+  stderr_output: warn
+  show_tb: true
+
+parse:
+  myst_enable_extensions:
+    - colon_fence
+    - dollarmath
+    - amsmath
+    - substitution
+  myst_dmath_double_inline: true
+
+html:
+  favicon: ""
+  use_edit_page_button: false
+  use_repository_button: false
+  use_issues_button: false
+  use_multitoc_numbering: true
+  home_page_in_navbar: true
+  extra_footer: ""
+  baseurl: ""
+  comments:
+    hypothesis: false
+    utterances: false
+
+launch_buttons:
+  notebook_interface: classic
+  binderhub_url: ""
+  jupyterhub_url: ""
+  thebe: false
+  colab_url: ""
+  deepnote_url: ""
+
+repository:
+  url: ""
+  path_to_book: book
+  branch: main
+
+latex:
+  latex_documents:
+    targetname: book.tex
+
+
+sphinx:
+  # book_fixes: de-duplicates a script that sphinx-thebe adds twice (see its docstring)
+  local_extensions:
+    book_fixes: _ext
+  config:
+    # the pydata theme's colour mode when the reader has chosen none (else it logs an error)
+    html_context:
+      default_mode: auto

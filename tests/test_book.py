@@ -1,0 +1,408 @@
+"""The companion book: ``repro book`` builds it, the HTML holds the seven Section V figures and
+the whole check report, and a real headless Chromium loads every page without a broken image or
+a console error from the book's own files.
+
+The build takes several minutes (the checks, the quick reproduction and the benchmarks are
+generated first), so those tests are ``slow``.  Set ``REPRO_BOOK_HTML`` to the HTML folder of an
+existing build (``book/_build/html`` after ``repro book --quick``) to check that build instead
+of making a new one.  The other tests are fast: they exercise the HTML verification, the check
+report table and the command's errors on small synthetic inputs.
+"""
+
+from __future__ import annotations
+
+import base64
+import json
+import os
+import shutil
+import subprocess
+import sys
+import time
+import urllib.request
+from pathlib import Path
+
+import pytest
+
+from repro import book as rb
+from repro.errors import ReproInputError
+
+CHROMIUM = ("chromium", "chromium-browser", "google-chrome", "google-chrome-stable")
+
+
+def repro(*args: str, timeout: float = 600, env: dict | None = None) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "repro.cli", *args], capture_output=True, text=True, timeout=timeout,
+                          env=env)
+
+
+# --- fast tests: verification and report on synthetic inputs -------------------------------------
+
+PNG_1x1 = base64.b64decode("iVBORw0KGgoAAAANSUhEUgAAAAEAAAABCAYAAAAfFcSJAAAADUlEQVR42mP8z8DwHwAFBQIAX8jx0gAAAABJRU5ErkJggg==")
+
+
+def _fake_book(root: Path, figures=rb.FIGURES, labels=None, broken: str | None = None) -> Path:
+    html = root / "html"
+    (html / "_images").mkdir(parents=True)
+    (html / "index.html").write_text("<html><body>index</body></html>")
+    pages: dict[str, list[str]] = {}
+    for label, page in figures.items():
+        pages.setdefault(page, []).append(label)
+    for page, labels_on_page in pages.items():
+        body = []
+        for label in labels_on_page:
+            img = html / "_images" / f"{label}.png"
+            img.write_bytes(b"not a png" if label == broken else PNG_1x1)
+            body.append(f'<figure class="align-default" id="{rb.figure_id(label)}"><div class="cell_output">'
+                        f'<img alt="x" src="_images/{label}.png" /></div><figcaption>{label}</figcaption></figure>')
+        (html / f"{page}.html").write_text("<html><body>" + "".join(body) + "</body></html>")
+    keys = rb.registered_checks() if labels is None else labels
+    rows = "".join(f"<tr><td>{k}</td><td>x &lt; 1</td></tr>" for k in keys)
+    (html / "checks.html").write_text(f'<html><body><table id="{rb.CHECK_TABLE_ID}"><tbody>{rows}</tbody></table>'
+                                      "</body></html>")
+    return html
+
+
+def test_verify_accepts_a_complete_book(tmp_path):
+    assert rb.verify_html(_fake_book(tmp_path)) == []
+
+
+def test_verify_names_a_missing_figure(tmp_path):
+    figures = {k: v for k, v in rb.FIGURES.items() if k != "SO32"}
+    problems = rb.verify_html(_fake_book(tmp_path, figures))
+    assert len(problems) == 1 and "SO32" in problems[0] and "fig-so32" in problems[0]
+
+
+def test_verify_names_a_broken_image(tmp_path):
+    problems = rb.verify_html(_fake_book(tmp_path, broken="S2"))
+    assert len(problems) == 1 and "S2" in problems[0] and "no readable image" in problems[0]
+
+
+def test_verify_names_missing_checks(tmp_path):
+    keys = rb.registered_checks()
+    problems = rb.verify_html(_fake_book(tmp_path, labels=keys[1:]))
+    assert len(problems) == 1 and keys[0] in problems[0]
+
+
+def test_check_report_lists_every_registered_check_once_per_space():
+    from theorems.registry import load_all
+
+    checks = load_all()
+    key = next(iter(checks))
+    c = checks[key]
+    space = c.space_names()[0]
+    record = {"label": c.label, "part": c.part, "statement": c.statement, "space": space, "passed": False,
+              "measured": 2.0, "bound": 1.0, "sense": "<=", "in_hypothesis": True, "source": c.source,
+              "negative_control": {"name": c.control_name, "caught": True, "measured": 3.0, "bound": 1.0}}
+    frame = rb.check_report([record])
+    assert len(frame) == sum(len(ch.space_names()) for ch in checks.values())
+    assert set(frame["check"]) == set(checks)
+    row = frame[(frame["check"] == key) & (frame["space"] == space)].iloc[0]
+    assert row["status"] == "FAIL" and row["control caught"]
+    others = frame[~((frame["check"] == key) & (frame["space"] == space))]
+    assert others["status"].str.startswith("not run").all()
+    html = rb.check_report_html(frame)
+    assert f'<table id="{rb.CHECK_TABLE_ID}"' in html and html.count("<tr class=") == len(frame)
+    assert "check-fail" in html and "&lt;" not in key  # the failed check is marked as such
+
+
+def test_check_report_escapes_text():
+    from theorems.registry import load_all
+
+    c = next(iter(load_all().values()))
+    record = {"label": c.label, "part": c.part, "statement": "<script>alert(1)</script> & y < 1",
+              "space": c.space_names()[0], "passed": True, "measured": 0.5, "bound": [0, 1], "sense": "in",
+              "in_hypothesis": None, "source": "/nowhere/x.py:3",
+              "negative_control": {"name": "<b>c</b>", "caught": True, "measured": 5.0, "bound": [0, 1]}}
+    html = rb.check_report_html(rb.check_report([record]))
+    assert "<script>" not in html and "&lt;script&gt;" in html and "&lt;b&gt;c&lt;/b&gt;" in html
+    assert "in [0, 1]" in html
+
+
+def test_evidence_html_flattens_nested_dicts():
+    html = rb.evidence_html({"a": {"b": 1.0, "c": [1, 2]}, "d <": "x"}, 0.5)
+    assert "a / b" in html and "[1, 2]" in html and "d &lt;" in html and "0.50 s" in html
+
+
+def test_book_command_is_listed_and_rejects_missing_data(tmp_path):
+    assert "book" in repro("--help").stdout
+    out = repro("book", "--reuse-data", "--data", str(tmp_path / "none"))
+    assert out.returncode == 2, out.stderr
+    assert "lacks" in out.stderr and "Traceback" not in out.stderr and len(out.stderr.strip().splitlines()) == 1
+
+
+def test_missing_jupyter_book_is_a_one_line_error(tmp_path, monkeypatch):
+    import builtins
+
+    real_import = builtins.__import__
+
+    def no_jupyter_book(name, *args, **kwargs):
+        if name == "jupyter_book":
+            raise ImportError("No module named 'jupyter_book'")
+        return real_import(name, *args, **kwargs)
+
+    monkeypatch.setattr(builtins, "__import__", no_jupyter_book)
+    with pytest.raises(ReproInputError, match=r'pip install -e "\.\[book\]"'):
+        rb.build_html(tmp_path / "out", tmp_path)
+
+
+def test_chapters_are_executable_myst_notebooks():
+    """Every chapter in the table of contents carries the jupytext header that makes its code
+    cells execute (format_name myst, format_version, jupytext_version, kernelspec python3)."""
+    yaml = pytest.importorskip("yaml")
+    toc = yaml.safe_load((rb.BOOK / "_toc.yml").read_text())
+    files = [toc["root"]] + [c["file"] for part in toc["parts"] for c in part["chapters"]]
+    assert set(rb.FIGURES.values()) | {rb.CHECK_PAGE} <= set(files)
+    for name in files:
+        text = (rb.BOOK / f"{name}.md").read_text()
+        assert text.startswith("---\n"), name
+        header = yaml.safe_load(text.split("---\n")[1])
+        rep = header["jupytext"]["text_representation"]
+        assert rep["format_name"] == "myst" and rep["format_version"] and rep["jupytext_version"], name
+        assert header["kernelspec"]["name"] == "python3" and header["kernelspec"]["language"] == "python", name
+        assert "```{code-cell} ipython3" in text, name
+    config = yaml.safe_load((rb.BOOK / "_config.yml").read_text())
+    assert config["execute"]["execute_notebooks"] == "cache" and config["only_build_toc_files"] is True
+    assert "_generated" in config["exclude_patterns"]
+
+
+def test_figure_pages_draw_and_do_not_embed_pngs():
+    """The Section V figures are drawn by repro.plotting.figures in visible code cells, never
+    embedded from files."""
+    for label, page in rb.FIGURES.items():
+        text = (rb.BOOK / f"{page}.md").read_text()
+        assert f"F.{label.lower()}(" in text, (label, page)
+        assert f":name: {rb.figure_id(label)}" in text, (label, page)
+        assert ".png" not in text and "{image}" not in text and "hide-input" not in text, page
+
+
+# --- slow tests: a real build, and a real browser ------------------------------------------------
+
+_BUILD: dict[str, object] = {}
+
+
+def _quick_build(tmp_path_factory) -> tuple[subprocess.CompletedProcess, Path, float]:
+    """Build the book once per test run: ``repro book --quick --out TMP``."""
+    if "html" not in _BUILD:
+        out = tmp_path_factory.mktemp("book")
+        env = dict(os.environ, OPENBLAS_NUM_THREADS=os.environ.get("OPENBLAS_NUM_THREADS", "1"))
+        t0 = time.perf_counter()
+        proc = repro("book", "--quick", "--out", str(out), "--data", str(out / "data"), timeout=3600, env=env)
+        _BUILD.update(proc=proc, html=out / "_build" / "html", seconds=time.perf_counter() - t0)
+    return _BUILD["proc"], _BUILD["html"], _BUILD["seconds"]  # type: ignore[return-value]
+
+
+@pytest.mark.slow
+def test_quick_build_holds_the_figures_and_the_check_report(tmp_path_factory):
+    proc, html, seconds = _quick_build(tmp_path_factory)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    assert "built and verified" in proc.stdout
+    assert rb.verify_html(html) == []
+    for label, page in rb.FIGURES.items():
+        text = (html / f"{page}.html").read_text()
+        assert f'id="{rb.figure_id(label)}"' in text and label in text
+    report = (html / "checks.html").read_text()
+    for key in rb.registered_checks():
+        assert f"<td>{key}</td>" in report, key
+    print(f"repro book --quick: {seconds:.0f} s")
+
+
+def _chromium() -> str | None:
+    for name in CHROMIUM:
+        path = shutil.which(name)
+        if path:
+            return path
+    return None
+
+
+class _CDP:
+    """A minimal Chrome DevTools Protocol client over one page target's websocket."""
+
+    def __init__(self, ws_url: str) -> None:
+        import websocket  # websocket-client
+
+        self.ws = websocket.create_connection(ws_url, timeout=60, suppress_origin=True)
+        self.next_id = 0
+        self.events: list[dict] = []
+
+    def call(self, method: str, **params):
+        self.next_id += 1
+        self.ws.send(json.dumps({"id": self.next_id, "method": method, "params": params}))
+        while True:
+            msg = json.loads(self.ws.recv())
+            if msg.get("id") == self.next_id:
+                if "error" in msg:
+                    raise RuntimeError(f"{method}: {msg['error']}")
+                return msg.get("result", {})
+            self.events.append(msg)
+
+    def wait_for(self, method: str, timeout: float) -> dict | None:
+        import websocket
+
+        end = time.monotonic() + timeout
+        for i, ev in enumerate(self.events):
+            if ev.get("method") == method:
+                return self.events.pop(i)
+        while time.monotonic() < end:
+            self.ws.settimeout(max(0.05, end - time.monotonic()))
+            try:
+                msg = json.loads(self.ws.recv())
+            except websocket.WebSocketTimeoutException:
+                break
+            if msg.get("method") == method:
+                return msg
+            self.events.append(msg)
+        self.ws.settimeout(60)
+        return None
+
+    def close(self) -> None:
+        self.ws.close()
+
+
+@pytest.fixture
+def browser(tmp_path):
+    """A headless Chromium with a fresh profile; yields a CDP client of its page."""
+    exe = _chromium()
+    if exe is None:
+        pytest.skip("Chromium is not installed (on Debian: apt-get install -y chromium)")
+    profile = tmp_path / "profile"
+    log = open(tmp_path / "chromium.log", "w")
+    proc = subprocess.Popen([exe, "--headless", "--no-sandbox", "--disable-gpu", f"--user-data-dir={profile}",
+                             "--remote-debugging-port=0", "--no-first-run", "--no-default-browser-check",
+                             "--disable-extensions", "--disable-background-networking", "--disable-component-update",
+                             "--disable-sync", "--window-size=1280,900", "about:blank"],
+                            stdout=log, stderr=subprocess.STDOUT)
+    cdp = None
+    try:
+        port_file = profile / "DevToolsActivePort"
+        end = time.monotonic() + 60
+        while not (port_file.is_file() and port_file.read_text().strip()) and time.monotonic() < end:
+            if proc.poll() is not None:
+                pytest.fail(f"Chromium exited with {proc.returncode}: {(tmp_path / 'chromium.log').read_text()[-2000:]}")
+            time.sleep(0.1)
+        port = int(port_file.read_text().split()[0])
+        with urllib.request.urlopen(f"http://127.0.0.1:{port}/json/list", timeout=30) as resp:
+            targets = json.load(resp)
+        page = next(t for t in targets if t.get("type") == "page")
+        cdp = _CDP(page["webSocketDebuggerUrl"])
+        for domain in ("Page", "Runtime", "Log", "Network"):
+            cdp.call(f"{domain}.enable")
+        # the book must not need the network: block every http(s) request outright
+        cdp.call("Network.setBlockedURLs", urls=["http://*", "https://*"])
+        yield cdp
+    finally:
+        if cdp is not None:
+            cdp.close()
+        proc.terminate()
+        try:
+            proc.wait(timeout=20)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait(timeout=20)
+        log.close()
+
+
+IMAGES_JS = """
+(async () => {
+  const imgs = Array.from(document.images);
+  await Promise.all(imgs.map(img => { img.loading = 'eager'; return img.decode().catch(() => null); }));
+  return JSON.stringify(imgs.map(img => ({src: img.currentSrc || img.src, complete: img.complete,
+                                           width: img.naturalWidth})));
+})()
+"""
+
+
+def _images(browser: _CDP, tries: int = 3) -> list[dict] | None:
+    """The page's images once they are decoded; follows a redirect (index.html is one)."""
+    for _ in range(tries):
+        time.sleep(0.3)
+        try:
+            res = browser.call("Runtime.evaluate", expression=IMAGES_JS, awaitPromise=True, returnByValue=True)
+        except RuntimeError as exc:
+            if "navigated" not in str(exc):
+                raise
+            browser.wait_for("Page.loadEventFired", timeout=60)
+            continue
+        return json.loads(res["result"]["value"])
+    return None
+
+
+def _book_error(ev: dict, requests: dict[str, str], root: str) -> str | None:
+    """A console error, uncaught exception or failed load that comes from a file of the book."""
+    method, p = ev.get("method"), ev.get("params", {})
+    if method == "Runtime.exceptionThrown":
+        d = p.get("exceptionDetails", {})
+        frames = (d.get("stackTrace") or {}).get("callFrames") or []
+        urls = [d.get("url", "")] + [f.get("url", "") for f in frames]
+        if any(u.startswith(root) for u in urls):
+            return f"exception: {d.get('exception', {}).get('description') or d.get('text')} ({urls})"
+    elif method == "Runtime.consoleAPICalled" and p.get("type") in ("error", "assert"):
+        frames = (p.get("stackTrace") or {}).get("callFrames") or []
+        if any(f.get("url", "").startswith(root) for f in frames):
+            args = " ".join(str(a.get("value", a.get("description", ""))) for a in p.get("args", []))
+            return f"console.error: {args} ({frames[0].get('url')})"
+    elif method == "Log.entryAdded":
+        e = p.get("entry", {})
+        if e.get("level") == "error" and e.get("url", "").startswith(root):
+            return f"log: {e.get('text')} ({e.get('url')})"
+    elif method == "Network.loadingFailed":
+        url = requests.get(p.get("requestId"), "")
+        if url.startswith(root) and not p.get("canceled"):
+            return f"failed to load {url}: {p.get('errorText')}"
+    return None
+
+
+@pytest.mark.slow
+@pytest.mark.browser
+def test_browser_loads_every_page_without_broken_images_or_errors(browser, tmp_path_factory):
+    t_start = time.perf_counter()
+    env_html = os.environ.get("REPRO_BOOK_HTML")
+    if env_html:
+        html = Path(env_html).resolve()
+        assert (html / "index.html").is_file(), f"REPRO_BOOK_HTML={env_html} holds no built book"
+    else:
+        proc, html, _ = _quick_build(tmp_path_factory)
+        assert proc.returncode == 0, proc.stderr[-3000:]
+    root = html.as_uri()
+    pages = sorted(html.glob("*.html"))
+    assert len(pages) >= 12, [p.name for p in pages]
+    problems: list[str] = []
+    figures_seen = 0
+    for page in pages:
+        browser.events.clear()
+        url = page.as_uri()
+        browser.call("Page.navigate", url=url)
+        if browser.wait_for("Page.loadEventFired", timeout=60) is None:
+            problems.append(f"{page.name}: the page did not finish loading in 60 s")
+            continue
+        images = _images(browser)
+        if images is None:
+            problems.append(f"{page.name}: the page kept navigating away")
+            continue
+        for img in images:
+            if not (img["complete"] and img["width"] > 0):
+                problems.append(f"{page.name}: broken image {img['src']}")
+        figures_seen += sum(1 for img in images if "/_images/" in img["src"])
+        if page.name == f"{rb.CHECK_PAGE}.html":
+            rows = browser.call("Runtime.evaluate", returnByValue=True,
+                                expression=f"(() => {{ const t = document.getElementById('{rb.CHECK_TABLE_ID}'); "
+                                           "return t ? t.tBodies[0].rows.length : -1; })()")["result"]["value"]
+            expected = _registered_pairs()
+            if rows != expected:
+                problems.append(f"{page.name}: the check report table has {rows} rows, expected {expected}")
+        # drain what arrived while the page ran, then look for the book's own errors
+        browser.wait_for("__none__", timeout=0.3)
+        requests = {e["params"]["requestId"]: e["params"]["request"]["url"] for e in browser.events
+                    if e.get("method") == "Network.requestWillBeSent"}
+        for ev in browser.events:
+            err = _book_error(ev, requests, root)
+            if err:
+                problems.append(f"{page.name}: {err}")
+    assert figures_seen >= len(rb.FIGURES), f"only {figures_seen} images from _images/ in the whole book"
+    assert not problems, "\n".join(problems[:40])
+    print(f"browser test: {len(pages)} pages in {time.perf_counter() - t_start:.1f} s")
+
+
+def _registered_pairs() -> int:
+    """(check, space) pairs in the registry: the rows of the check report."""
+    from theorems.registry import load_all
+
+    return sum(len(c.space_names()) for c in load_all().values())
