@@ -143,7 +143,7 @@ def test_cite_prints_valid_bibtex(cite_output):
 
 
 def test_cite_parses_with_pybtex_when_installed(cite_output):
-    # the strict parser above always runs; pybtex (with the book extra) is a second opinion
+    # the strict parser above always runs; pybtex (in the test extra) is a second opinion
     parse_string = pytest.importorskip("pybtex.database").parse_string
     db = parse_string(cite_output, "bibtex")
     assert set(db.entries) == {PACKAGE["key"], PAPER["key"]}

@@ -302,5 +302,13 @@ def test_comparison_table_reads_and_regenerates():
                 & table.t.isin(small.times)]
     merged = fresh.merge(ref, on=["model", "t"], suffixes=("", "_stored"))
     assert len(merged) == len(fresh) == 2 * len(small.times)
-    for col in ("l1_error", "moving_fraction", "floor_limited_error"):
-        assert np.allclose(merged[col], merged[col + "_stored"], rtol=1e-9, atol=1e-12), col
+    # The linear rows come from a dense eigendecomposition of a pencil whose stiffness ratio is ~1e8
+    # at the smallest floor (rate 4.6e6): LAPACK on another CPU, or the uniformized exponential
+    # instead of the pencil, moves l1_error by up to 2.5e-8 relative (measured at t = 2 against the
+    # stored run, made on another machine). The semilinear rows and the floor-limited errors are well
+    # conditioned and agree to 1e-12.
+    rtol = {"linear": 1e-7, "semilinear": 1e-9}
+    for model, rows in merged.groupby("model"):
+        for col in ("l1_error", "moving_fraction", "floor_limited_error"):
+            tol = rtol[model] if col == "l1_error" else 1e-9
+            assert np.allclose(rows[col], rows[col + "_stored"], rtol=tol, atol=1e-12), (model, col)

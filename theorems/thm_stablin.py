@@ -18,7 +18,7 @@ from repro.grid.stepping import exp_step
 
 from .cases import Case
 from .registry import Outcome, register
-from .strategies import coefficients, densities, explore
+from .strategies import CoefficientSpec, DensitySpec, coefficients, densities, explore
 
 LABEL = "thm:stablin"
 TITLE = "Exponential stability: 0 is a simple eigenvalue with eigenvector f = 1/a; exponential decay to f"
@@ -124,10 +124,27 @@ def decay(case: Case, control: bool) -> Outcome:
     return Outcome(ex.worst, 1.0 + 1e-9, {"worst_example": repr(ex.example)})
 
 
+def _without_kernel(op, e: np.ndarray) -> np.ndarray:
+    """The L^2_a-projection of e onto the complement of ker A_a^b = span{f}: e - (int e / int f) f.
+
+    y0 - f has zero mass exactly; in floating point a residue of ~1e-16 ||f|| stays in the kernel
+    direction and never decays, while the decaying part can fall below it (a y0 within 1e-7 of f
+    decayed by e^-20 does), and the Rayleigh quotient then measures rounding, not the rate."""
+    g = op.graph
+    return e - (g.integrate(e) / g.integrate(op.equilibrium)) * op.equilibrium
+
+
+#: a y0 within 5e-7 of f (a bump far from the sphere on a constant floor): without the kernel
+#: projection its rounding residue dominates e(t1) and the measured rate is 0.36 off
+NEAR_EQUILIBRIUM = (CoefficientSpec("constant", 10844, 0.2034712, 1.016056),
+                    CoefficientSpec("jump", 1945, 0.2004264, 1.263252),
+                    DensitySpec("smooth", 809825, (0.003712, 0.004751, 0.013845), 0.0075295))
+
+
 @register(LABEL, "rate", title=TITLE, hypotheses=H, assumptions=("asmp1", "chow"), sense="<=",
           statement="The observed decay rate of a random y0 is the measured gap lambda_1 (to within the width of the "
                     "lowest eigenvalue cluster, which non-constant coefficients split).",
-          quantity="(R(t1) - lambda_1) / lambda_1 - cluster width, R(t) = omega(e,e)/||e||_a^2, e = T(t)y0 - f, "
+          quantity="(R(t1) - lambda_1) / lambda_1 - cluster width, R(t) = omega(e,e)/||e||_a^2, e = T(t)(y0 - f) with its rounding residue along ker A = span{f} removed, "
                    "t1 = 12/(first eigenvalue beyond the cluster - lambda_1)",
           control="y0 with its lowest-cluster component removed (its rate is the next eigenvalue)")
 def rate(case: Case, control: bool) -> Outcome:
@@ -142,16 +159,17 @@ def rate(case: Case, control: bool) -> Outcome:
         cluster = (lam >= lam1) & (lam <= 1.5 * lam1)
         width = (lam[cluster].max() - lam1) / lam1
         lam_next = lam[lam > 1.5 * lam1][0]
-        e0 = y0s.realize(g) - op.equilibrium
+        e0 = _without_kernel(op, y0s.realize(g) - op.equilibrium)
         if control:
             V = spec.vectors[:, cluster]
             e0 = e0 - V @ (V.T @ (g.w * op.a * e0))
         t1 = min(12.0 / (lam_next - lam1), 25.0 / lam1)
-        e = exp_step(op, e0, t1)
+        e = _without_kernel(op, exp_step(op, e0, t1))
         R = op.form(e, e) / op.inner(e, e)
         widths.append(width)
         return abs(R / lam1 - 1.0) - width
 
     widths: list[float] = []
-    ex = explore(st.tuples(coefficients(CLASS_LO), coefficients(CLASS_LO), densities()), measure, examples=6)
+    ex = explore(st.tuples(coefficients(CLASS_LO), coefficients(CLASS_LO), densities()), measure, examples=6,
+                 explicit=() if control else (NEAR_EQUILIBRIUM,))
     return Outcome(ex.worst, 1e-3, {"worst_example": repr(ex.example), "max_cluster_width": max(widths)})
