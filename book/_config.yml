@@ -64,10 +64,14 @@ latex:
 
 
 sphinx:
-  # book_fixes: de-duplicates a script that sphinx-thebe adds twice (see its docstring)
+  # book_fixes: de-duplicates a script that sphinx-thebe adds twice (see its docstring);
+  # offline_mathjax: serves MathJax from _static, so formulas render with no network
   local_extensions:
     book_fixes: _ext
+    offline_mathjax: _ext
   config:
+    # offline_mathjax writes the MathJax 2 configuration; MyST would write a MathJax 3 one
+    myst_update_mathjax: false
     # the pydata theme's colour mode when the reader has chosen none (else it logs an error)
     html_context:
       default_mode: auto

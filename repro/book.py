@@ -349,7 +349,23 @@ def verify_html(html_dir: str | Path) -> list[str]:
             if missing:
                 problems.append(f"the check report lacks {len(missing)} registered check(s): "
                                 f"{', '.join(missing[:8])}{' ...' if len(missing) > 8 else ''}")
+    problems += _script_problems(html_dir)
     return problems
+
+
+_SCRIPT_SRC = re.compile(r"""<script\b[^>]*\bsrc=["']([^"']+)["']""", re.I)
+
+
+def _script_problems(html_dir: Path) -> list[str]:
+    """Scripts that would need the network (an absolute URL) or that are missing from the book."""
+    problems: dict[str, str] = {}
+    for page_path in sorted(html_dir.glob("*.html")):
+        for src in _SCRIPT_SRC.findall(page_path.read_text(encoding="utf-8", errors="replace")):
+            if re.match(r"^([a-z]+:)?//", src, re.I):
+                problems.setdefault(src, f"{page_path.name} loads a script from the network: {src}")
+            elif not (page_path.parent / src.split("?")[0].split("#")[0]).is_file():
+                problems.setdefault(src, f"{page_path.name} loads a script the book lacks: {src}")
+    return list(problems.values())
 
 
 # --- the whole command ---------------------------------------------------------------------------

@@ -82,6 +82,19 @@ def test_verify_names_missing_checks(tmp_path):
     assert len(problems) == 1 and keys[0] in problems[0]
 
 
+def test_verify_names_scripts_from_the_network_or_missing(tmp_path):
+    html = _fake_book(tmp_path)
+    (html / "_static").mkdir()
+    (html / "_static" / "here.js").write_text("")
+    (html / "models.html").write_text('<html><head><script src="_static/here.js?v=1"></script>'
+                                      '<script async src="https://cdn.jsdelivr.net/npm/mathjax@3/es5/tex-mml-chtml.js">'
+                                      '</script><script src="_static/mathjax/MathJax.js?v=2"></script></head></html>')
+    problems = rb.verify_html(html)
+    assert len(problems) == 2, problems
+    assert "from the network" in problems[0] and "cdn.jsdelivr.net" in problems[0]
+    assert "lacks" in problems[1] and "_static/mathjax/MathJax.js" in problems[1]
+
+
 def test_check_report_lists_every_registered_check_once_per_space():
     from theorems.registry import load_all
 
@@ -310,6 +323,29 @@ IMAGES_JS = """
 """
 
 
+MATH_JS = r"""
+(() => {
+  const math = Array.from(document.querySelectorAll('span.math, div.math'));
+  // MathJax moves the TeX into a script element without its delimiters; left in place, it is raw
+  const raw = math.filter(e => /\\\(|\\\[/.test(e.textContent)).length;
+  const typeset = document.querySelectorAll('span.MathJax, div.MathJax_Display').length;
+  const failed = math.filter(e => e.textContent.includes('Math Processing Error')).length;
+  return JSON.stringify({math: math.length, raw: raw, typeset: typeset, failed: failed});
+})()
+"""
+
+
+def _math(browser: _CDP, timeout: float = 30.0) -> dict:
+    """How many formulas the page has, how many are still raw TeX, how many MathJax typeset."""
+    end = time.monotonic() + timeout
+    while True:
+        res = browser.call("Runtime.evaluate", expression=MATH_JS, returnByValue=True)
+        state = json.loads(res["result"]["value"])
+        if state["math"] == 0 or (state["raw"] == 0 and state["typeset"] > 0) or time.monotonic() > end:
+            return state
+        time.sleep(0.2)
+
+
 def _images(browser: _CDP, tries: int = 3) -> list[dict] | None:
     """The page's images once they are decoded; follows a redirect (index.html is one)."""
     for _ in range(tries):
@@ -323,6 +359,9 @@ def _images(browser: _CDP, tries: int = 3) -> list[dict] | None:
             continue
         return json.loads(res["result"]["value"])
     return None
+
+
+MATHJAX_BLANK_FONT = "Access to font at 'about:blank' from origin"
 
 
 def _book_error(ev: dict, requests: dict[str, str], root: str) -> str | None:
@@ -341,6 +380,10 @@ def _book_error(ev: dict, requests: dict[str, str], root: str) -> str | None:
             return f"console.error: {args} ({frames[0].get('url')})"
     elif method == "Log.entryAdded":
         e = p.get("entry", {})
+        # MathJax 2 probes the browser with a font at about:blank on purpose; the browser logs the
+        # refusal, which MathJax expects (mathjax/MathJax#926: "the error message is normal")
+        if e.get("text", "").startswith(MATHJAX_BLANK_FONT):
+            return None
         if e.get("level") == "error" and e.get("url", "").startswith(root):
             return f"log: {e.get('text')} ({e.get('url')})"
     elif method == "Network.loadingFailed":
@@ -365,7 +408,7 @@ def test_browser_loads_every_page_without_broken_images_or_errors(browser, tmp_p
     pages = sorted(html.glob("*.html"))
     assert len(pages) >= 12, [p.name for p in pages]
     problems: list[str] = []
-    figures_seen = 0
+    figures_seen = formulas_seen = 0
     for page in pages:
         browser.events.clear()
         url = page.as_uri()
@@ -381,6 +424,11 @@ def test_browser_loads_every_page_without_broken_images_or_errors(browser, tmp_p
             if not (img["complete"] and img["width"] > 0):
                 problems.append(f"{page.name}: broken image {img['src']}")
         figures_seen += sum(1 for img in images if "/_images/" in img["src"])
+        math = _math(browser)  # with the network blocked, a CDN MathJax would leave every formula raw
+        formulas_seen += math["math"]
+        if math["math"] and (math["raw"] or math["failed"] or not math["typeset"]):
+            problems.append(f"{page.name}: of {math['math']} formulas {math['raw']} left as TeX source, "
+                            f"{math['failed']} failed, {math['typeset']} typeset")
         if page.name == f"{rb.CHECK_PAGE}.html":
             rows = browser.call("Runtime.evaluate", returnByValue=True,
                                 expression=f"(() => {{ const t = document.getElementById('{rb.CHECK_TABLE_ID}'); "
@@ -397,6 +445,7 @@ def test_browser_loads_every_page_without_broken_images_or_errors(browser, tmp_p
             if err:
                 problems.append(f"{page.name}: {err}")
     assert figures_seen >= len(rb.FIGURES), f"only {figures_seen} images from _images/ in the whole book"
+    assert formulas_seen > 0, "no formula (span.math or div.math) in the whole book"
     assert not problems, "\n".join(problems[:40])
     print(f"browser test: {len(pages)} pages in {time.perf_counter() - t_start:.1f} s")
 
