@@ -6,6 +6,7 @@ import json
 import subprocess
 import sys
 
+import numpy as np
 import pytest
 
 from repro.errors import ReproInputError, require_density
@@ -36,6 +37,25 @@ def test_check_table_and_list():
     assert listing.returncode == 0 and "thm:stablin/gap" in listing.stdout
 
 
+def test_bench_json_records_carry_their_same_run_baseline():
+    out = repro("bench", "--json", "--quick", "grid", "particles-kde")
+    assert out.returncode == 0 and out.stderr == "", out.stderr
+    records = json.loads(out.stdout)
+    names = [r["name"] for r in records]
+    assert "triad bandwidth" in names and any(n.startswith("spmv") for n in names), names
+    assert any(n.startswith("particles-kde") for n in names), names
+    for r in records:
+        assert {"name", "value", "unit", "baseline", "ratio"} <= set(r), r
+        assert np.isfinite(r["value"]) and r["value"] > 0, r
+        assert (r["baseline"] is None) == (r["ratio"] is None), r
+        if r["ratio"] is not None:  # the ratio is the figure over its baseline, either way up
+            assert r["baseline"] > 0 and min(abs(r["ratio"] / (r["value"] / r["baseline"]) - 1),
+                                             abs(r["ratio"] / (r["baseline"] / r["value"]) - 1)) < 1e-9, r
+    spmv = next(r for r in records if r["name"].startswith("spmv"))
+    triad = next(r for r in records if r["name"] == "triad bandwidth")
+    assert spmv["baseline"] == triad["value"]  # the bandwidth of the same run
+
+
 @pytest.mark.parametrize("args", [
     ("check", "thm:nonexistent"),
     ("check", "chow", "--space", "torus"),
@@ -53,8 +73,6 @@ def test_user_errors_are_one_line(args):
 def test_unknown_space_and_bad_density():
     with pytest.raises(ReproInputError, match="unknown space"):
         get_space("torus")
-    import numpy as np
-
     w = np.full(4, 0.25)
     with pytest.raises(ReproInputError, match="nonnegative"):
         require_density("y0", [1.0, -1.0, 2.0, 2.0], w)

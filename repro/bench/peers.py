@@ -64,10 +64,16 @@ def fipy_run(n: int = 32, dt: float = 0.01) -> dict:
     D.setValue(Dv)
     eq = fp.TransientTerm() == fp.DiffusionTerm(coeff=D)
     steps = int(round(T_END / dt))
-    for _ in range(steps):
-        eq.solve(var=u, dt=dt)
+    # FiPy's anisotropic diffusion term divides by zero inside its own code (numpy warns "divide by
+    # zero" and "invalid value"); the warnings are not this package's, and the solution FiPy
+    # returns is checked to be finite below
+    with np.errstate(divide="ignore", invalid="ignore"):
+        for _ in range(steps):
+            eq.solve(var=u, dt=dt)
     wall = time.perf_counter() - t0
     uv = np.asarray(u.value)
+    if not np.all(np.isfinite(uv)):
+        raise FloatingPointError("the FiPy peer returned non-finite values")
     m0, m1 = np.dot(vol, u0), np.dot(vol, uv)
     zc = np.asarray(z)
     return {"wall": wall, "cells": n**3, "mass_drift": abs(m1 - m0) / m0, "min_over_max0": float(uv.min() / u0.max()),
