@@ -358,14 +358,20 @@ _SCRIPT_SRC = re.compile(r"""<script\b[^>]*\bsrc=["']([^"']+)["']""", re.I)
 
 def _script_problems(html_dir: Path) -> list[str]:
     """Scripts that would need the network (an absolute URL) or that are missing from the book."""
-    problems: dict[str, str] = {}
+    pages: dict[tuple[str, str], list[str]] = {}
     for page_path in sorted(html_dir.glob("*.html")):
         for src in _SCRIPT_SRC.findall(page_path.read_text(encoding="utf-8", errors="replace")):
             if re.match(r"^([a-z]+:)?//", src, re.I):
-                problems.setdefault(src, f"{page_path.name} loads a script from the network: {src}")
+                what = "loads a script from the network"
             elif not (page_path.parent / src.split("?")[0].split("#")[0]).is_file():
-                problems.setdefault(src, f"{page_path.name} loads a script the book lacks: {src}")
-    return list(problems.values())
+                what = "loads a script the book lacks"
+            else:
+                continue
+            names = pages.setdefault((what, src), [])
+            if page_path.name not in names:
+                names.append(page_path.name)
+    return [f"{names[0]}{f' and {len(names) - 1} more page(s)' if len(names) > 1 else ''} {what}: {src}"
+            for (what, src), names in pages.items()]
 
 
 # --- the whole command ---------------------------------------------------------------------------

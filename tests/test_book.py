@@ -89,9 +89,11 @@ def test_verify_names_scripts_from_the_network_or_missing(tmp_path):
     (html / "models.html").write_text('<html><head><script src="_static/here.js?v=1"></script>'
                                       '<script async src="https://cdn.jsdelivr.net/npm/mathjax@3/es5/tex-mml-chtml.js">'
                                       '</script><script src="_static/mathjax/MathJax.js?v=2"></script></head></html>')
+    (html / "notes.html").write_text((html / "models.html").read_text())
     problems = rb.verify_html(html)
     assert len(problems) == 2, problems
-    assert "from the network" in problems[0] and "cdn.jsdelivr.net" in problems[0]
+    assert problems[0].startswith("models.html and 1 more page(s) loads a script from the network")
+    assert "cdn.jsdelivr.net" in problems[0]
     assert "lacks" in problems[1] and "_static/mathjax/MathJax.js" in problems[1]
 
 
