@@ -243,13 +243,15 @@ def build_html(out: str | Path | None = None, data: str | Path = DEFAULT_DATA, l
 # --- 3. verification -----------------------------------------------------------------------------
 
 class _Page(HTMLParser):
-    """Collects the images of a page, the figure each lies in, and the text of one table."""
+    """Collects the images and scripts of a page, the figure each image lies in, and the text of one
+    table."""
 
     def __init__(self, table_id: str) -> None:
         super().__init__(convert_charrefs=True)
         self.table_id = table_id
         self.figures: dict[str, list[str]] = {}  # figure id -> image sources inside it
         self.images: list[str] = []
+        self.scripts: list[str] = []  # sources of <script src=...>
         self.ids: set[str] = set()
         self._fig_stack: list[str | None] = []
         self._table_depth = 0
@@ -266,6 +268,8 @@ class _Page(HTMLParser):
                 self.figures.setdefault(a["id"], [])
         elif tag == "div" and self._fig_stack:
             self._fig_stack.append(None)  # a nested div: keep the stack balanced
+        if tag == "script" and a.get("src"):
+            self.scripts.append(a["src"] or "")
         if tag == "img" and a.get("src"):
             self.images.append(a["src"] or "")
             for fid in self._fig_stack:
@@ -294,6 +298,14 @@ def _parse(path: Path, table_id: str = CHECK_TABLE_ID) -> _Page:
     page.feed(path.read_text(errors="replace"))
     page.close()
     return page
+
+
+def _local_file(page_path: Path, src: str) -> Path | None:
+    """The file of the book that ``src`` (on ``page_path``) names, or None for an address on the
+    network (a scheme such as https: or data:, or a protocol-relative //host/...)."""
+    if re.match(r"^([a-z][a-z0-9+.-]*:|//)", src, re.I):
+        return None
+    return page_path.parent / re.split(r"[?#]", src, maxsplit=1)[0]
 
 
 def _png_ok(path: Path) -> bool:
@@ -332,7 +344,7 @@ def verify_html(html_dir: str | Path) -> list[str]:
         if srcs is None:
             problems.append(f"figure {label}: no figure with id {fid!r} on {page_name}.html")
             continue
-        good = [s for s in srcs if not re.match(r"^[a-z]+:", s) and _png_ok((page_path.parent / s.split("#")[0]))]
+        good = [s for s in srcs if (f := _local_file(page_path, s)) is not None and _png_ok(f)]
         if not good:
             problems.append(f"figure {label}: the figure {fid!r} on {page_name}.html holds no readable image "
                             f"(sources: {', '.join(srcs) or 'none'})")
@@ -353,17 +365,16 @@ def verify_html(html_dir: str | Path) -> list[str]:
     return problems
 
 
-_SCRIPT_SRC = re.compile(r"""<script\b[^>]*\bsrc=["']([^"']+)["']""", re.I)
-
-
 def _script_problems(html_dir: Path) -> list[str]:
-    """Scripts that would need the network (an absolute URL) or that are missing from the book."""
+    """Scripts that would need the network or that are missing from the book, each with the
+    first page that loads it and how many more do."""
     pages: dict[tuple[str, str], list[str]] = {}
     for page_path in sorted(html_dir.glob("*.html")):
-        for src in _SCRIPT_SRC.findall(page_path.read_text(encoding="utf-8", errors="replace")):
-            if re.match(r"^([a-z]+:)?//", src, re.I):
+        for src in _parse(page_path).scripts:
+            f = _local_file(page_path, src)
+            if f is None:
                 what = "loads a script from the network"
-            elif not (page_path.parent / src.split("?")[0].split("#")[0]).is_file():
+            elif not f.is_file():
                 what = "loads a script the book lacks"
             else:
                 continue

@@ -4,18 +4,26 @@
   pi^2 |n|^2 / L^2 over three refinements; slope of log error vs log h.
 * Heisenberg box: no closed form; Richardson ratios over three refinements,
   p = log2 |lam(h) - lam(h/2)| / |lam(h/2) - lam(h/4)|.
-The negative control scales the node volumes by a smooth factor 1 + 0.3 cos(pi x1) (unit
-coordinates): every structural property still holds, but the graph now approximates a different
-operator, and both the order and the error cap catch it.  (Random +-30% volume noise is not a
-good control: it averages out on the low modes.)"""
+The negative control of the Euclidean checks scales the node volumes by a smooth factor
+1 + 0.3 cos(pi x1) (unit coordinates): every structural property still holds, but the graph now
+approximates a different operator, and both the order and the error cap catch it.  (Random +-30%
+volume noise is not a good control: it averages out on the low modes.)  A Richardson order only
+sees self-convergence, so that control converges too (to the other operator's spectrum, order
+1.33) and is not caught; the Heisenberg control is instead a lattice that converges to nothing:
+x3-face edges dropped, which grows spurious modes on the box edges (lambda_1 = 0.233, 0.157,
+0.092, Richardson order 0.22)."""
 
 from __future__ import annotations
 
+from typing import Callable
+
 import numpy as np
 
+from repro.grid.builders import heisenberg_lattice
 from repro.grid.graph import WeightedGraph
 from repro.grid.operator import assemble
 from repro.grid.spectrum import low_spectrum
+from repro.spaces import get_space
 
 from .cases import Case
 from .registry import Outcome, register
@@ -32,16 +40,19 @@ def perturbed(g: WeightedGraph) -> WeightedGraph:
 _SPECTRA: dict = {}
 
 
-def spectra(case: Case, control: bool, refinements=None, k: int = K) -> tuple[list[float], list[np.ndarray]]:
-    """Lowest k nonzero eigenvalues of A_1^1 at each refinement (computed once per case)."""
+def spectra(case: Case, control: bool, refinements=None, k: int = K,
+            control_grid: Callable[[int], WeightedGraph] | None = None) -> tuple[list[float], list[np.ndarray]]:
+    """Lowest k nonzero eigenvalues of A_1^1 at each refinement (computed once per case).  The
+    control grid is ``control_grid(r)``, by default the case's grid with :func:`perturbed` volumes."""
     refinements = tuple(refinements or case.refinements)
-    key = (case.name, control, refinements, k)
+    key = (case.name, control, refinements, k, control_grid)
     if key not in _SPECTRA:
         hs, lams = [], []
         for r in refinements:
-            g = case.grid(r)
-            if control:
-                g = perturbed(g)
+            if not control:
+                g = case.grid(r)
+            else:
+                g = control_grid(r) if control_grid else perturbed(case.grid(r))
             hs.append(float(g.meta.get("h", 1.0 / r)))
             lams.append(low_spectrum(assemble(g), k=k + 1, tol=1e-9).values[1:])
         _SPECTRA[key] = (hs, lams)
@@ -84,15 +95,19 @@ def euclidean_finest(case: Case, control: bool) -> Outcome:
     return Outcome(float(err.max()), 1e-2, {"finest_rel_error": err})
 
 
+def _dropped_faces(r: int) -> WeightedGraph:
+    return heisenberg_lattice(get_space("heisenberg"), 1.0 / r, boundary="drop")
+
+
 @register("consistency", "heisenberg-richardson-order", title="Richardson-estimated order of the lowest eigenvalues",
           statement="The two lowest nonzero eigenvalues of the Brockett lattice on [0,1]^2 x [0,1/4] converge under "
                     "h = 1/8 -> 1/16 -> 1/32 with a Richardson order in [0.8, 2.5] (interior O(h^2); the x3-face "
                     "treatment is O(h)).",
           hypotheses=("a = b = 1",), spaces=("heisenberg",), sense="in", slow=True,
           quantity="Richardson order log2(|l(h)-l(h/2)| / |l(h/2)-l(h/4)|), worst of the lowest 2 eigenvalues",
-          control="node volumes scaled by 1 + 0.3 cos(pi x1) (structure kept, consistency broken)")
+          control="x3-face edges dropped (zero flux per field, not conormal): spurious box-edge modes, no convergence")
 def heisenberg_richardson(case: Case, control: bool) -> Outcome:
-    hs, lams = spectra(case, control, refinements=(8, 16, 32), k=2)
+    hs, lams = spectra(case, control, refinements=(8, 16, 32), k=2, control_grid=_dropped_faces)
     d1, d2 = np.abs(lams[0] - lams[1]), np.abs(lams[1] - lams[2])
     orders = np.log2(d1 / d2)
     band = (0.8, 2.5)
