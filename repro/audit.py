@@ -69,12 +69,21 @@ def _so3_zeros() -> dict:
 
 
 def _sphere_rank() -> dict:
+    from .grid.manifold_builders import sphere_grid
+    from .grid.operator import assemble
     from .spaces import get_space
 
     sp = get_space("sphere")
     pts = sp.sample_uniform(np.random.default_rng(0), 2000)
     ranks = sp.bracket_rank(pts)
+    # the sign of A = A_1^1 = sum X_i^* X_i: its quadratic form on the S^2 grid at random functions
+    op = assemble(sphere_grid(sp, 8))
+    u = np.random.default_rng(1).standard_normal((op.graph.n, 20))
+    forms = np.array([op.inner(op.matrix @ u[:, k], u[:, k]) for k in range(u.shape[1])])
     return {"min rank of {X1, X2, [X1, X2]} at 2000 points": int(ranks.min()),
+            "min <u, A u> / <u, u> over 20 random u on the S^2 grid (n = 8)":
+                float(min(f / op.inner(u[:, k], u[:, k]) for k, f in enumerate(forms))),
+            "sign of A = sum X_i^* X_i": int(np.sign(forms.min())),
             "hypotheses": {h.name: h.status for h in sp.hypotheses()}}
 
 
@@ -126,8 +135,8 @@ AUDIT: tuple[AuditEntry, ...] = (
                "the report of 40 moving agents is not reachable as stated", ),
     AuditEntry("brockett-interacting", "Section V", "the reported count is reachable with the stated k and units",
                "violated", _reachability, "densities counted in agents per unit volume reach it"),
-    AuditEntry("sphere-interacting", "Section IV theorems", "asmp2(2): compact manifold without boundary, -A = sum X_i^* X_i",
-               "holds", _sphere_rank),
+    AuditEntry("sphere-interacting", "Section IV theorems", "asmp2(2): compact manifold without boundary, A = sum X_i^* X_i "
+               "(the paper's -A is the sign slip of E-asmp2-sign)", "holds", _sphere_rank),
     AuditEntry("sphere-interacting", "Section V", "the target is a nonempty density", "violated",
                lambda: {"literal": "x_i^2 >= 0.75 for all i: empty (sum x_i^2 = 1 < 2.25)",
                         "read as": "for some i: six caps of 30 deg"},

@@ -1,10 +1,15 @@
 """The ``repro`` command.  Each subcommand lives in ``repro.commands.<name>`` and provides
-``add_arguments(parser)`` and ``main(args) -> int``.  User errors print one line, no traceback."""
+``add_arguments(parser)`` and ``main(args) -> int``.  User errors print one line, no traceback.
+
+Environment variables that libraries read at import (``NUMBA_NUM_THREADS``, ``MPLBACKEND``) are
+checked before any command module is imported, so that a bad value is one line naming it."""
 
 from __future__ import annotations
 
 import argparse
 import importlib
+import importlib.util
+import os
 import pkgutil
 import sys
 
@@ -12,7 +17,7 @@ from . import __version__
 from .errors import ReproInputError
 
 #: order shown in ``repro --help``
-ORDER = ["reproduce", "check", "run", "sweep", "bench", "book", "cite", "provenance"]
+ORDER = ["reproduce", "check", "run", "sweep", "verify", "bench", "book", "cite", "provenance"]
 
 
 def _commands() -> dict[str, object]:
@@ -34,9 +39,54 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _check_matplotlib_backend(value: str) -> None:
+    """MPLBACKEND must name a matplotlib backend (matplotlib fails at import otherwise)."""
+    if "matplotlib" not in sys.modules:
+        if importlib.util.find_spec("matplotlib") is None:
+            return
+        os.environ.pop("MPLBACKEND")
+        try:
+            import matplotlib
+        finally:
+            os.environ["MPLBACKEND"] = value
+    import matplotlib
+    from matplotlib import rcsetup
+
+    try:
+        rcsetup.validate_backend(value)
+    except ValueError:
+        raise ReproInputError(f"environment variable MPLBACKEND={value!r} is not a matplotlib backend; "
+                              "set a valid one, e.g. MPLBACKEND=Agg, or unset it") from None
+    matplotlib.rcParams["backend"] = value
+
+
+def check_environment() -> None:
+    """Check the environment variables that libraries read at import, before any command starts."""
+    threads = os.environ.get("NUMBA_NUM_THREADS")
+    if threads is not None and not (threads.strip().isdigit() and int(threads) >= 1):
+        raise ReproInputError(f"environment variable NUMBA_NUM_THREADS={threads!r} must be a whole number >= 1; "
+                              "set e.g. NUMBA_NUM_THREADS=1, or unset it")
+    backend = os.environ.get("MPLBACKEND")
+    if backend is not None:
+        _check_matplotlib_backend(backend)
+
+
+def _command_in(argv: list[str]) -> str:
+    """The subcommand named in ``argv`` (for error messages given before parsing)."""
+    return next((a for a in argv if not a.startswith("-")), "")
+
+
+def _error(command: str, exc: ReproInputError) -> int:
+    print(f"repro {command}: error: {exc}" if command else f"repro: error: {exc}", file=sys.stderr)
+    return 2
 
 
 def main(argv: list[str] | None = None) -> int:
+    argv = sys.argv[1:] if argv is None else list(argv)
+    try:
+        check_environment()
+    except ReproInputError as exc:
+        return _error(_command_in(argv), exc)
     parser = build_parser()
     args = parser.parse_args(argv)
     if not getattr(args, "_main", None):
@@ -45,8 +95,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         return int(args._main(args) or 0)
     except ReproInputError as exc:
-        print(f"repro {args.command}: error: {exc}", file=sys.stderr)
-        return 2
+        return _error(args.command, exc)
     except KeyboardInterrupt:
         print(f"repro {args.command}: interrupted", file=sys.stderr)
         return 130

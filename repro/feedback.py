@@ -20,7 +20,7 @@ from typing import Callable
 
 import numpy as np
 
-from .errors import require_choice
+from .errors import require_choice, require_positive
 
 LAWS = ("diffusion", "ito", "drift")
 
@@ -46,9 +46,9 @@ def b_of(law: str, a: np.ndarray) -> np.ndarray:
 
 
 def pair(law: str, f: np.ndarray) -> FeedbackPair:
-    """The (a, b) pair of ``law`` for target values ``f`` (> 0)."""
-    f = np.asarray(f, dtype=np.float64)
-    a = 1.0 / f
+    """The (a, b) pair of ``law`` for target values ``f`` (finite and > 0: a = 1/f must be bounded)."""
+    require_choice("feedback law", law, LAWS)
+    a = 1.0 / require_positive("target density f", f)
     return FeedbackPair(law, a, b_of(law, a))
 
 

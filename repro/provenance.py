@@ -1,32 +1,59 @@
-"""Provenance of every data file and result: git revision (or version), package versions,
-seeds, configuration and command.  Stored in a sidecar ``<file>.provenance.json``.
+"""Provenance of every data file and result, in a sidecar ``<file>.provenance.json``.
+
+A record holds what made the file and what it is:
+
+* ``file``: its name, SHA-256 and size in bytes (the sidecar is what a reader checks it against);
+* ``inputs``: each file it was made from (results for a figure or table, task records for a
+  sweep table), by path relative to the file's folder, with that input's SHA-256, mode and
+  configuration key; ``inputs_base`` is ``"."`` when the paths are relative to the file's
+  folder, or ``"external"`` for reference data made from a results folder that is not shipped;
+* ``mode`` (``quick``/``full``, or another label) and ``config_key`` (a hash of the configuration);
+* ``revision`` (the git commit, ``-dirty`` if the tree was modified) and ``dirty``, the versions,
+  seeds, configuration, platform, time and command.
 
 The record lives beside the file rather than inside it, so that the same computation gives the
-same file bytes whatever command, machine or time produced it (``repro sweep --serial`` and a
-cluster run write identical tables); ``repro provenance FILE`` prints the record.
+same file bytes whatever command, machine or time produced it; ``repro provenance FILE`` prints
+it and ``repro verify`` checks it.
+
+**Order of writes.**  :func:`write_file` renames the data file into place first and the sidecar
+second, each atomically.  A kill between the two leaves the new data file beside the old
+sidecar (or none), whose ``file.sha256`` then differs from the file's: :func:`verify` reports the
+pair as inconsistent, and a resumable writer recomputes it.  So a reader can never take a
+half-finished pair for a finished one.
 """
 
 from __future__ import annotations
 
 import datetime
+import hashlib
 import json
 import platform
 import subprocess
 import sys
 from importlib import metadata
 from pathlib import Path
-from typing import Any
+from typing import Any, Callable
 
 from . import __version__
-from .io import write_json_atomic
+from .errors import ReproInputError
+from .io import sha256_file, write_atomic, write_json_atomic
 
 PACKAGES = ("numpy", "scipy", "numba", "pandas", "matplotlib", "sympy", "hypothesis", "pyamg", "dask", "distributed",
             "pyarrow", "tqdm")
+SIDE = ".provenance.json"
+
+
+class IntegrityError(ReproInputError):
+    """A file does not match its provenance record (one line naming the file)."""
 
 
 def git_revision(cwd: str | Path | None = None) -> str | None:
     """The checkout's commit (with '-dirty' if modified), or None outside a git checkout."""
-    root = Path(cwd or Path(__file__).resolve().parent.parent)
+    from ._checkout import source_checkout
+
+    root = Path(cwd) if cwd else source_checkout()
+    if root is None:  # an installed package: its revision is its version
+        return None
     try:
         rev = subprocess.run(["git", "rev-parse", "HEAD"], cwd=root, capture_output=True, text=True, timeout=10)
         if rev.returncode != 0:
@@ -36,6 +63,24 @@ def git_revision(cwd: str | Path | None = None) -> str | None:
         return rev.stdout.strip() + ("-dirty" if dirty else "")
     except (OSError, subprocess.SubprocessError):
         return None
+
+
+_REVISION: list[str | None] = []
+
+
+def revision() -> str:
+    """The revision recorded in provenance (computed once per process)."""
+    if not _REVISION:
+        _REVISION.append(git_revision())
+    rev = _REVISION[0]
+    return rev if rev else f"version {__version__}"
+
+
+def is_dirty(rev: str) -> bool | None:
+    """Whether a recorded revision was a modified tree (None when it is not a git revision)."""
+    if rev.startswith("version "):
+        return None
+    return rev.endswith("-dirty")
 
 
 def versions() -> dict[str, str]:
@@ -48,17 +93,32 @@ def versions() -> dict[str, str]:
     return out
 
 
+def config_key(config: Any) -> str:
+    """A short stable hash of a configuration (plain data), for ``config_key``."""
+    text = json.dumps(config, sort_keys=True, separators=(",", ":"), default=str)
+    return hashlib.sha256(text.encode()).hexdigest()[:20]
+
+
 def collect(*, seeds: Any = None, config: Any = None, command: str | list[str] | None = None,
-            extra: dict[str, Any] | None = None) -> dict[str, Any]:
-    """The provenance record of a result produced now (``extra`` adds fields, e.g. the cluster)."""
-    rev = git_revision()
+            extra: dict[str, Any] | None = None, mode: str | None = None, key: str | None = None) -> dict[str, Any]:
+    """The provenance record of a result produced now (``extra`` adds fields, e.g. the cluster).
+
+    ``mode`` defaults to ``config["mode"]`` when the configuration names one; ``key`` (the
+    configuration key) defaults to the hash of ``config``.
+    """
+    rev = revision()
     if isinstance(command, (list, tuple)):
         command = " ".join(map(str, command))
+    if mode is None and isinstance(config, dict) and isinstance(config.get("mode"), str):
+        mode = config["mode"]
     return {
-        "revision": rev if rev else f"version {__version__}",
+        "revision": rev,
+        "dirty": is_dirty(rev),
         "versions": versions(),
         "platform": platform.platform(),
         "created": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
+        "mode": mode,
+        "config_key": key if key is not None else config_key(config),
         "seeds": seeds,
         "config": config,
         "command": command if command is not None else " ".join(["repro"] + sys.argv[1:]),
@@ -68,35 +128,126 @@ def collect(*, seeds: Any = None, config: Any = None, command: str | list[str] |
 
 def sidecar(path: str | Path) -> Path:
     path = Path(path)
-    return path.with_name(path.name + ".provenance.json")
+    return path.with_name(path.name + SIDE)
 
 
-def write(path: str | Path, record: dict[str, Any]) -> Path:
-    """Write the sidecar of ``path`` atomically."""
-    return write_json_atomic(sidecar(path), record)
+def is_sidecar(path: str | Path) -> bool:
+    return Path(path).name.endswith(SIDE)
+
+
+def facts(path: str | Path) -> dict[str, Any]:
+    """Name, SHA-256 and size of a file."""
+    path = Path(path)
+    return {"name": path.name, "sha256": sha256_file(path), "size": path.stat().st_size}
+
+
+def input_entry(path: str | Path, relative_to: str | Path, record: dict[str, Any] | None = None) -> dict[str, Any]:
+    """How a record names one of its inputs: relative path, SHA-256, and the input's mode and key.
+
+    The input is verified against its own sidecar first, so a record never names a file that does
+    not match its own provenance.  A file that carries its record inside (a sweep task record)
+    passes that ``record``, already checked by its reader; its hash is then taken from the file.
+    """
+    path = Path(path)
+    if record is None:
+        rec = verify(path)
+        digest = rec["file"]["sha256"]
+    else:
+        rec, digest = record, sha256_file(path)
+    try:
+        rel = Path(path).resolve().relative_to(Path(relative_to).resolve())
+    except ValueError:
+        import os
+
+        rel = Path(os.path.relpath(Path(path).resolve(), Path(relative_to).resolve()))
+    return {"path": rel.as_posix(), "sha256": digest, "mode": rec.get("mode"),
+            "config_key": rec.get("config_key")}
+
+
+def inputs_of(paths, folder: str | Path) -> list[dict[str, Any]]:
+    """Input entries of ``paths`` relative to the output's ``folder`` (each input verified)."""
+    return [input_entry(p, folder) for p in paths]
+
+
+def write(path: str | Path, record: dict[str, Any], inputs: list[dict[str, Any]] | None = None,
+          inputs_base: str = ".") -> Path:
+    """Write the sidecar of the existing file ``path`` atomically, with its hash and size."""
+    path = Path(path)
+    rec = dict(record)
+    rec["file"] = facts(path)
+    if inputs is not None:
+        rec["inputs"] = inputs
+        rec["inputs_base"] = inputs_base
+    rec.setdefault("inputs", [])
+    rec.setdefault("inputs_base", inputs_base)
+    return write_json_atomic(sidecar(path), rec)
+
+
+def write_file(path: str | Path, writer: Callable[[Path], None], record: dict[str, Any],
+               inputs: list[dict[str, Any]] | None = None, inputs_base: str = ".") -> Path:
+    """Write ``path`` atomically with ``writer(tmp)``, then its sidecar (see the order of writes above)."""
+    out = write_atomic(path, writer)
+    write(out, record, inputs, inputs_base)
+    return out
 
 
 def read(path: str | Path) -> dict[str, Any]:
+    """The provenance record of ``path`` (not checked against the file; see :func:`verify`)."""
     p = sidecar(path)
     if not p.exists():
-        from .errors import ReproInputError
-
         raise ReproInputError(f"{path} has no provenance record (expected {p.name} beside it)")
-    return json.loads(p.read_text())
+    try:
+        rec = json.loads(p.read_text())
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise IntegrityError(f"{p}: the provenance record is not valid JSON ({exc})") from None
+    if not isinstance(rec, dict):
+        raise IntegrityError(f"{p}: the provenance record is not a JSON object")
+    return rec
+
+
+def verify(path: str | Path) -> dict[str, Any]:
+    """The record of ``path`` after checking the file's size and SHA-256 against it.
+
+    Raises :class:`IntegrityError` (one line naming the file) if the file is missing, has no
+    record, or differs from the record (a truncated, edited or half-written file).
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise IntegrityError(f"{path} does not exist")
+    rec = read(path)
+    want = rec.get("file")
+    if not isinstance(want, dict) or "sha256" not in want:
+        raise IntegrityError(f"{path}: its provenance record has no content hash (made by an older version)")
+    size = path.stat().st_size
+    if size != want.get("size"):
+        raise IntegrityError(f"{path}: {size} bytes, its provenance record says {want.get('size')} "
+                             "(truncated, edited or half-written)")
+    digest = sha256_file(path)
+    if digest != want["sha256"]:
+        raise IntegrityError(f"{path}: its SHA-256 {digest[:12]}... differs from its provenance record's "
+                             f"{want['sha256'][:12]}... (edited or half-written)")
+    return rec
 
 
 def write_csv(path: str | Path, frame, *, seeds: Any = None, config: Any = None, command: Any = None,
-              float_format: str | None = "%.12g", record: dict[str, Any] | None = None) -> Path:
+              float_format: str | None = "%.12g", record: dict[str, Any] | None = None,
+              inputs: list[dict[str, Any]] | None = None, inputs_base: str = ".") -> Path:
     """Write a pandas DataFrame as CSV atomically, with its provenance sidecar.
 
     ``float_format=None`` writes every float in its shortest round-trip form (exact).
     ``record`` is a provenance record already collected (else one is collected now).
     """
-    from .io import write_atomic
+    rec = record if record is not None else collect(seeds=seeds, config=config, command=command)
+    return write_file(path, lambda p: frame.to_csv(p, index=False, float_format=float_format), rec, inputs,
+                      inputs_base)
 
-    out = write_atomic(path, lambda p: frame.to_csv(p, index=False, float_format=float_format))
-    write(out, record if record is not None else collect(seeds=seeds, config=config, command=command))
-    return out
+
+def read_csv(path: str | Path, **kwargs):
+    """A CSV table after verifying it against its provenance record."""
+    import pandas as pd
+
+    verify(path)
+    return pd.read_csv(path, **kwargs)
 
 
 def parquet_available() -> bool:
@@ -108,10 +259,7 @@ def parquet_available() -> bool:
 
 
 def write_parquet(path: str | Path, frame, *, seeds: Any = None, config: Any = None, command: Any = None,
-                  record: dict[str, Any] | None = None) -> Path:
+                  record: dict[str, Any] | None = None, inputs: list[dict[str, Any]] | None = None) -> Path:
     """Write a pandas DataFrame as Parquet (pyarrow) atomically, with its provenance sidecar."""
-    from .io import write_atomic
-
-    out = write_atomic(path, lambda p: frame.to_parquet(p, engine="pyarrow", index=False))
-    write(out, record if record is not None else collect(seeds=seeds, config=config, command=command))
-    return out
+    rec = record if record is not None else collect(seeds=seeds, config=config, command=command)
+    return write_file(path, lambda p: frame.to_parquet(p, engine="pyarrow", index=False), rec, inputs)

@@ -15,6 +15,7 @@ import base64
 import json
 import os
 import shutil
+import signal
 import subprocess
 import sys
 import time
@@ -137,11 +138,132 @@ def test_evidence_html_flattens_nested_dicts():
     assert "a / b" in html and "[1, 2]" in html and "d &lt;" in html and "0.50 s" in html
 
 
+def _book_extra(tmp_path: Path, importable: bool) -> dict[str, str]:
+    """An environment whose jupyter-book and myst-nb are stand-ins: empty modules when
+    ``importable`` (so the command gets past its check of the book extra), else modules that
+    fail to import, as when the extra is not installed."""
+    fake = tmp_path / ("extra" if importable else "no-extra")
+    for name in ("jupyter_book", "myst_nb"):
+        (fake / name).mkdir(parents=True, exist_ok=True)
+        (fake / name / "__init__.py").write_text("" if importable else f"raise ImportError({f'No module named {name!r}'!r})\n")
+    path = [str(fake), *filter(None, [os.environ.get("PYTHONPATH")])]
+    return dict(os.environ, PYTHONPATH=os.pathsep.join(path))
+
+
 def test_book_command_is_listed_and_rejects_missing_data(tmp_path):
     assert "book" in repro("--help").stdout
-    out = repro("book", "--reuse-data", "--data", str(tmp_path / "none"))
+    out = repro("book", "--reuse-data", "--data", str(tmp_path / "none"), env=_book_extra(tmp_path, True))
     assert out.returncode == 2, out.stderr
     assert "lacks" in out.stderr and "Traceback" not in out.stderr and len(out.stderr.strip().splitlines()) == 1
+
+
+def test_book_without_the_extra_fails_at_once_in_one_line(tmp_path):
+    t0 = time.perf_counter()
+    out = repro("book", "--quick", "--out", str(tmp_path / "out"), "--data", str(tmp_path / "data"), timeout=120,
+                env=_book_extra(tmp_path, False))
+    assert out.returncode == 2, out.stderr
+    (line,) = out.stderr.strip().splitlines()
+    assert 'pip install -e ".[book]"' in line and "Traceback" not in out.stderr
+    assert time.perf_counter() - t0 < 30 and not (tmp_path / "data").exists()  # no work was started
+
+
+# --- children: none outlives repro book ----------------------------------------------------------
+
+def _alive(pid: int) -> bool:
+    """Whether process ``pid`` runs (a zombie, dead but not yet reaped, does not)."""
+    try:
+        return Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0] != "Z"
+    except (OSError, IndexError):
+        return False
+
+
+def _children(pid: int) -> list[int]:
+    """The live children of ``pid``."""
+    found = []
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            state, ppid = stat.read_text().rsplit(")", 1)[1].split()[:2]
+        except (OSError, IndexError, ValueError):
+            continue
+        if int(ppid) == pid and state != "Z":
+            found.append(int(stat.parent.name))
+    return found
+
+
+def _cmdline(pid: int) -> list[bytes]:
+    try:
+        return Path(f"/proc/{pid}/cmdline").read_bytes().split(b"\0")
+    except OSError:
+        return []
+
+
+def _wait_until(condition, timeout: float, step: float = 0.05) -> bool:
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if condition():
+            return True
+        time.sleep(step)
+    return condition()
+
+
+def _end(*pids: int) -> None:
+    for pid in pids:
+        if _alive(pid):
+            os.kill(pid, signal.SIGKILL)
+
+
+linux_only = pytest.mark.skipif(not Path("/proc/self/stat").is_file(), reason="reads processes from /proc (Linux)")
+
+
+@linux_only
+@pytest.mark.parametrize("sig", [signal.SIGKILL, signal.SIGTERM, signal.SIGINT], ids=lambda s: s.name)
+def test_a_killed_book_leaves_no_check_running(tmp_path, sig):
+    """``repro book`` is killed while its ``repro check`` child runs; the child ends with it."""
+    cmd = [sys.executable, "-m", "repro.cli", "book", "--quick", "--out", str(tmp_path / "out"),
+           "--data", str(tmp_path / "data")]
+    book = subprocess.Popen(cmd, env=_book_extra(tmp_path, True), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    children: list[int] = []
+
+    def check_started() -> bool:  # a child that runs `repro check` (past its exec)
+        children[:] = [c for c in _children(book.pid) if b"check" in _cmdline(c)]
+        return bool(children)
+
+    try:
+        assert _wait_until(check_started, 60), "repro book started no repro check"
+        (child,) = children
+        os.kill(book.pid, sig)
+        book.wait(30)
+        assert _wait_until(lambda: not _alive(child), 15), f"repro check (pid {child}) outlived repro book ({sig.name})"
+    finally:
+        _end(book.pid, *children)
+        book.wait()
+
+
+_CHILD = """
+import os, subprocess, sys, time
+grandchild = subprocess.Popen([sys.executable, "-c", "import time; time.sleep(120)"])
+with open(sys.argv[1] + ".tmp", "w") as fh:
+    fh.write(f"{os.getpid()} {grandchild.pid}")
+os.replace(sys.argv[1] + ".tmp", sys.argv[1])
+time.sleep(120)
+"""
+
+
+@linux_only
+def test_run_child_ends_the_childs_whole_group_on_sigterm(tmp_path):
+    """A SIGTERM to the parent ends the child and the child's own children."""
+    pids = tmp_path / "pids"
+    parent = subprocess.Popen([sys.executable, "-c", "import sys; from repro.book import run_child; "
+                               "run_child([sys.executable, '-c', sys.argv[1], sys.argv[2]])", _CHILD, str(pids)])
+    try:
+        assert _wait_until(pids.is_file, 60), "the child did not start"
+        child, grandchild = map(int, pids.read_text().split())
+        os.kill(parent.pid, signal.SIGTERM)
+        assert parent.wait(30) == 128 + signal.SIGTERM
+        assert _wait_until(lambda: not _alive(child) and not _alive(grandchild), 15)
+    finally:
+        _end(parent.pid, *(map(int, pids.read_text().split()) if pids.is_file() else ()))
+        parent.wait()
 
 
 def test_missing_jupyter_book_is_a_one_line_error(tmp_path, monkeypatch):

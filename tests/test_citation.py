@@ -67,7 +67,10 @@ def test_version_is_kept_in_one_place(cff):
     assert "version" in project["project"]["dynamic"] and "version" not in project["project"]
     assert project["tool"]["setuptools"]["dynamic"]["version"] == {"attr": "repro._version.__version__"}
     assert metadata.version("repro-density-stabilization") == repro.__version__
-    assert cff["license"] == project["project"]["license"]["text"] == PACKAGE["license"]
+    # an SPDX expression (the text form {text = ...} is deprecated), with its license file
+    assert cff["license"] == project["project"]["license"] == PACKAGE["license"] == "BSD-3-Clause"
+    assert project["project"]["license-files"] == ["LICENSE"] and (REPO / "LICENSE").is_file()
+    assert [a["name"] for a in project["project"]["authors"]] == [a["name"] for a in cff["authors"]]
 
 
 def test_cff_and_cite_say_the_same(cff):

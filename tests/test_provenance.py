@@ -42,6 +42,7 @@ def test_revision_is_the_commit_in_a_checkout_and_the_version_outside(tmp_path, 
         assert rev.split("-")[0] == head
     assert provenance.git_revision(tmp_path) is None  # not a checkout
     monkeypatch.setattr(provenance, "git_revision", lambda cwd=None: None)
+    monkeypatch.setattr(provenance, "_REVISION", [])  # the revision is read once per process
     assert provenance.collect()["revision"] == f"version {repro.__version__}"
 
 
@@ -53,7 +54,7 @@ def test_sidecars_round_trip(tmp_path):
     assert rec["seeds"] == [7] and rec["config"] == {"a": 1} and rec["command"] == "repro x"
     exact = provenance.write_csv(tmp_path / "exact.csv", frame, float_format=None)
     assert pd.read_csv(exact)["value"].tolist() == frame["value"].tolist()  # every bit kept
-    assert not list(tmp_path.glob(".*.tmp"))  # atomic writes leave no temporaries
+    assert not list(tmp_path.glob(".*.repro-tmp"))  # atomic writes leave no temporaries
     if provenance.parquet_available():
         pq = provenance.write_parquet(tmp_path / "t.parquet", frame, seeds=[8])
         assert pd.read_parquet(pq).equals(frame) and provenance.read(pq)["seeds"] == [8]

@@ -37,9 +37,9 @@ TIMES = (10.0, 100.0)
 @pytest.fixture(scope="module")
 def reference() -> pd.DataFrame:
     assert CURVES.exists(), f"{CURVES} is missing: run `repro reproduce --refresh-data`"
-    prov = provenance.read(CURVES)
-    assert prov["config"]["mode"] == "quick" and prov["versions"]["repro"]
-    return pd.read_csv(CURVES)
+    prov = provenance.verify(CURVES)  # the table is the one its sidecar describes, byte for byte
+    assert prov["mode"] == "quick" and prov["versions"]["repro"]
+    return provenance.read_csv(CURVES)
 
 
 def band(values: np.ndarray, model_sd: float) -> tuple[float, float]:
@@ -72,8 +72,8 @@ def test_fresh_quick_run_matches_the_reference_data(name, reference):
 
 def test_reference_numbers_table_carries_the_papers_settings():
     path = DATA / "section5_numbers_quick.csv"
-    frame = pd.read_csv(path)
-    assert provenance.read(path)["config"]["mode"] == "quick"
+    frame = provenance.read_csv(path)
+    assert provenance.read(path)["mode"] == "quick"
     settings = set(frame.setting)
     assert any("as stated" in s for s in settings) and "sphere-interacting" in settings
     assert {"moving_mean", "moving_sd", "l1_mean", "l1_floor"} <= set(frame.columns)

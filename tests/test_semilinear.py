@@ -16,6 +16,7 @@ from repro.errors import ReproInputError
 from repro.grid.builders import euclidean_box_graph
 from repro.grid.norms import l1
 from repro.grid.operator import assemble
+from repro import provenance
 from repro.provenance import read as read_provenance
 from repro.semilinear.compare import ComparisonConfig, comparison_table
 from repro.semilinear.linear_nonauto import (PiecewiseConstant, picard_solve, solve_coupled, solve_forced,
@@ -284,7 +285,7 @@ def test_bad_inputs_raise_one_line_errors():
 
 
 def test_comparison_table_reads_and_regenerates():
-    table = pd.read_csv(DATA)
+    table = provenance.read_csv(DATA)  # verified against its sidecar first
     assert list(table.columns) == ["model", "floor", "t", "l1_error", "pair_distance", "moving_fraction", "floor_limited_error"]
     prov = read_provenance(DATA)
     cfg = ComparisonConfig(**{k: (tuple(tuple(c) for c in v) if k == "centers" else tuple(v) if isinstance(v, list) else v)

@@ -167,6 +167,8 @@ def test_example_configs_are_valid():
 
 
 def test_single_threaded_blas_matches_a_one_thread_process():
+    import scipy.linalg  # noqa: F401  (single_threaded loads scipy's BLAS; load it before counting)
+
     from repro.sweep.threads import blas_threads, single_threaded
 
     code = ("import numpy as np, hashlib; rng = np.random.default_rng(7); A = rng.standard_normal((700, 700)); "
@@ -362,10 +364,10 @@ def test_damaged_records_and_stale_temporaries_are_recomputed(tmp_path):
     cache = TaskCache(out)
     bad = cache.path(specs[1].key)
     bad.write_text(bad.read_text()[:40])  # a truncated record (not one the sweep could write)
-    stale = cache.folder / f".{specs[2].key}.json.abc123.tmp"
+    stale = cache.folder / f".{specs[2].key}.json.abc123.repro-tmp"
     stale.write_text("{")  # as left by kill -9 mid-write, two minutes ago
     os.utime(stale, (time.time() - 120, time.time() - 120))
-    fresh = cache.folder / f".{specs[3].key}.json.def456.tmp"
+    fresh = cache.folder / f".{specs[3].key}.json.def456.repro-tmp"
     fresh.write_text("{")  # as if another sweep were writing into the same folder now
     lines = len(log.read_text().splitlines())
     again = run_sweep(config, RunOptions(out=out, serial=True, progress=False))

@@ -1,16 +1,24 @@
 """Every registered theorem check, on every space it names, with its negative control.
 
 A check passes when its measured figure meets its bound *and* its negative control (which
-breaks one hypothesis or the discretization) is caught by the same criterion.
+breaks one hypothesis or the discretization) is caught by the same criterion.  The statistical
+family (``theorems.registry``): the per-test level is the family-wise rate over the number of
+(statistical check, space) pairs registered, every check that decides by a random test is in it,
+and each reports the p-value and effect size of its test and of its control.
 """
 
 from __future__ import annotations
 
+import inspect
+import types
+
 import pytest
 
-from theorems.registry import run_check, select
+from theorems.registry import FAMILY_ALPHA, REGISTRY, alpha, load_all, run_check, select
 
 PAIRS = select(include_slow=True)
+#: names whose use in a check's code means that it decides by a random test
+STATISTICAL_MARKERS = ("chi2_outcome", "chi2_test", "alpha()", "slope_test", "stats.", "sampling_floor", "kstest")
 
 
 def _param(check, space):
@@ -26,3 +34,42 @@ def test_check(check, space):
     nc = rec.negative_control
     assert nc["error"] is None, nc["error"]
     assert nc["caught"], f"negative control '{nc['name']}' not caught: measured {nc['measured']} vs bound {nc['bound']}"
+    if check.statistical:
+        power = rec.details["power"]
+        assert power["alpha"] == alpha()
+        assert power["p_value"] is not None and power["effect_size"] is not None
+        assert power["control_p_value"] is not None and power["control_effect_size"] is not None
+        if "p-value" in check.quantity:  # the measured figure is the test's p-value, at level alpha
+            assert rec.bound == alpha() and rec.measured == power["p_value"]
+
+
+def test_alpha_is_the_family_rate_over_the_registered_statistical_pairs():
+    """alpha() = FAMILY_ALPHA / #(statistical check, space) pairs, slow ones included (Bonferroni)."""
+    load_all()
+    n = sum(len(c.space_names()) for c in REGISTRY.values() if c.statistical)
+    assert FAMILY_ALPHA == 1e-3
+    assert n == 34
+    assert alpha() == FAMILY_ALPHA / n == pytest.approx(2.9411764705882354e-05, rel=1e-15)
+
+
+def _code(fn, module, seen=None) -> str:
+    """The source of ``fn`` and of the functions of its module that it calls (recursively)."""
+    seen = set() if seen is None else seen
+    if fn in seen:
+        return ""
+    seen.add(fn)
+    out = inspect.getsource(fn)
+    for name in fn.__code__.co_names:
+        g = getattr(module, name, None)
+        if isinstance(g, types.FunctionType) and g.__module__ == module.__name__:
+            out += _code(g, module, seen)
+    return out
+
+
+def test_every_check_deciding_by_a_random_test_is_statistical():
+    load_all()
+    for check in REGISTRY.values():
+        module = inspect.getmodule(check.run)
+        uses = any(m in _code(check.run, module) for m in STATISTICAL_MARKERS)
+        assert uses == check.statistical, (f"{check.key}: uses a random test: {uses}, registered statistical="
+                                           f"{check.statistical}")

@@ -8,9 +8,7 @@ Symbolic for generic positive f on the boxes, and on every grid."""
 
 from __future__ import annotations
 
-import numpy as np
 import sympy as sp
-from hypothesis import strategies as st
 
 from repro.feedback import LAWS, pair
 from repro.grid.operator import assemble

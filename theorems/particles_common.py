@@ -1,40 +1,21 @@
 """Shared settings of the particle checks: random streams, the statistical budget, histogram cells.
 
-**False-failure budget.**  Every statistical particle check is listed in ``STATISTICAL``.  The
-family-wise false-failure rate of all of them together (default and slow) is ``FAMILY_ALPHA``,
-split equally (Bonferroni): each test rejects at level ``ALPHA = FAMILY_ALPHA / len(STATISTICAL)``.
-A check whose hypothesis holds therefore fails with probability at most ALPHA over the seeds;
-the seeds are fixed (``streams``), so every run gives the same verdict.
+**False-failure budget.**  The registry owns it (``theorems.registry``): a check registered with
+``statistical=True`` spends ``alpha() = FAMILY_ALPHA / len(statistical_pairs())``, the family-wise
+rate split equally over the (statistical check, space) pairs registered, slow ones included.  A
+check whose hypothesis holds therefore fails with probability at most alpha() over the seeds; the
+seeds are fixed (``streams``), so every run gives the same verdict.  ``chi2_outcome`` reports the
+p-value and the effect size (Cohen's w = sqrt(chi^2 / N)) of a chi^2 test.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from repro.particles.ensemble import GridCells, cell_masses, regular_cells
+from repro.particles.ensemble import GridCells, cell_masses, chi2_test, l1_distance, regular_cells, sampling_floor
 from repro.particles.rng import Streams
 
-#: family-wise false-failure rate of all statistical particle checks
-FAMILY_ALPHA = 1e-3
-
-#: the statistical particle checks (label/part), each of which spends ALPHA
-STATISTICAL = (
-    "eq:SDEhol/particles-stationary-uniform",
-    "eq:SDEhol/particles-stationary-target",
-    "eq:SDEhol/particles-stationary-brockett",
-    "eq:SDEhol/particles-weak-order",
-    "eq:Mainsysan/particles-lattice-twin-law",
-    "eq:Mainsysan/particles-lattice-twin-rate",
-    "eq:clpPDEdsicon/particles-lattice-twin-law",
-    "eq:clpPDEdsicon/particles-lattice-twin-rate",
-    "CorIIhol/particles-linf",
-    "thm:stablin/particles-L1-decay",
-    "lem:linfconvpos/particles-moving-fraction",
-    "thm:L1-GAS/particles-L1",
-    "prop:monprop/particles-monotone",
-)
-#: the level of each statistical test (spaces count separately: at most 3 spaces per check)
-ALPHA = FAMILY_ALPHA / (3 * len(STATISTICAL))
+from .registry import FAMILY_ALPHA, Outcome, alpha
 
 SEED = 20240611
 
@@ -64,3 +45,31 @@ def box_masses(space, target) -> tuple[GridCells, np.ndarray]:
 def kept(space, run, s: int) -> np.ndarray:
     """The agents of a run that are alive and in the space at snapshot s."""
     return run.alive[s] & space.contains(run.positions[s])
+
+
+def chi2_outcome(counts: np.ndarray, p: np.ndarray, extra: dict) -> Outcome:
+    """Pearson's chi^2 of ``counts`` against the cell masses ``p``: the p-value, to be >= alpha(), with
+    the statistic, the effect size w = sqrt(chi^2 / N) and the L1 distance to p beside its sampling floor."""
+    chi = chi2_test(counts, p)
+    n = int(np.sum(counts))
+    a = alpha()
+    return Outcome(chi.pvalue, a, {"chi2": chi.statistic, "dof": chi.dof, "N": n, "alpha": a, "p_value": chi.pvalue,
+                                   "effect_size": float(np.sqrt(chi.statistic / n)), "L1": l1_distance(counts, p),
+                                   "L1_floor": sampling_floor(p / p.sum(), n).mean, **extra})
+
+
+
+
+def slope_test(x, y, nominal: float) -> dict:
+    """The least-squares slope of log y on log x against its nominal value: the two-sided p-value of
+    the t statistic (slope - nominal) / stderr (len(x) - 2 degrees of freedom) and the effect size
+    slope - nominal."""
+    from scipy import stats
+
+    fit = stats.linregress(np.log(np.asarray(x, float)), np.log(np.asarray(y, float)))
+    t = (fit.slope - nominal) / fit.stderr if fit.stderr > 0 else np.inf
+    return {"p_value": float(2.0 * stats.t.sf(abs(t), len(x) - 2)), "effect_size": float(fit.slope - nominal)}
+
+
+__all__ = ["FAMILY_ALPHA", "alpha", "streams", "uniform_start", "box_cells", "box_masses", "kept", "chi2_outcome",
+           "slope_test"]

@@ -5,7 +5,7 @@ grid model exactly: for the linear model y_t = -A_a^b y (eq. Mainsysan) and for 
 loop of eq. (clpPDEdsicon).  Two statistical consequences are checked on every box:
 
 * *law*: N = 10^5 agents; their node counts at t follow the grid's node masses w_i y_i(t)
-  (Pearson chi^2 at level ALPHA);
+  (Pearson chi^2 at level alpha(), the registry's statistical family);
 * *rate*: the L1 distance sum_i |n_i / N - w_i y_i(t)|, averaged over 4 independent runs, falls
   like N^(-1/2): the fitted slope over N = 1000, 4000, 16000, 64000 lies in [-0.6, -0.4].  (For
   i.i.d. draws the mean L1 is sum_i E|n_i - N p_i| / N, which is ~ N^(-1/2) once N p_i >> 1; the
@@ -18,14 +18,14 @@ import numpy as np
 
 from repro.grid.operator import assemble
 from repro.grid.stepping import exp_step
-from repro.particles.ensemble import binomial_mad, chi2_test, l1_distance, slope
+from repro.particles.ensemble import binomial_mad, l1_distance, slope
 from repro.particles.lattice_twin import linear_twin, semilinear_twin
 from repro.semilinear.model import ClosedLoop
 from repro.semilinear.reactions import PaperLinear
 from repro.semilinear.solver import solve
 
 from .cases import Case
-from .particles_common import ALPHA, streams
+from .particles_common import chi2_outcome, slope_test, streams
 from .registry import Outcome, register
 from .strategies import _unit
 
@@ -89,9 +89,7 @@ def _semilinear_counts(case, control, n, rep):
 
 def _law(counts_fn, case, control) -> Outcome:
     counts, P = counts_fn(case, control, 100_000, 0)
-    chi = chi2_test(counts, P)
-    return Outcome(chi.pvalue, ALPHA, {"chi2": chi.statistic, "dof": chi.dof, "N": 100_000, "alpha": ALPHA,
-                                       "L1": l1_distance(counts, P), "L1_iid_mean": float(binomial_mad(100_000, P).sum() / 1e5)})
+    return chi2_outcome(counts, P, {"L1_iid_mean": float(binomial_mad(100_000, P).sum() / 1e5)})
 
 
 def _rate(counts_fn, case, control) -> Outcome:
@@ -101,16 +99,18 @@ def _rate(counts_fn, case, control) -> Outcome:
         errs.append(float(np.mean([l1_distance(c, P) for c, P in runs])))
     P = runs[0][1]
     iid = [float(binomial_mad(n, P).sum() / n) for n in NS]
-    return Outcome(slope(NS, errs), BAND, {"N": list(NS), "mean_L1": errs, "iid_mean_L1": iid, "reps": REPS})
+    return Outcome(slope(NS, errs), BAND, {"N": list(NS), "mean_L1": errs, "iid_mean_L1": iid, "reps": REPS,
+                                           **slope_test(NS, errs, -0.5)})
 
 
 LIN = dict(title="The lattice twin's law is the linear grid model exp(-t A_a^b) y0",
-           hypotheses=("a, b > 0", "y0 >= 0 with integral 1"), assumptions=(), spaces=("euclidean", "heisenberg"))
+           hypotheses=("a, b > 0", "y0 >= 0 with integral 1"), assumptions=(), spaces=("euclidean", "heisenberg"),
+           statistical=True)
 
 
 @register("eq:Mainsysan", "particles-lattice-twin-law", **LIN, sense=">=",
           statement="Agents jumping i -> j at rate K_ij a_i / w_i from w y0 are at node i at time t with probability "
-                    "w_i (exp(-t A_a^b) y0)_i: 10^5 agents' node counts pass a chi^2 test at level ALPHA (a = b = 1/f).",
+                    "w_i (exp(-t A_a^b) y0)_i: 10^5 agents' node counts pass a chi^2 test at level alpha (a = b = 1/f).",
           quantity="chi^2 p-value of the twin's node counts against the grid's node masses",
           control="jump rates K_ij / w_i (the chain of A_1^b, which ignores a)")
 def twin_linear_law(case: Case, control: bool) -> Outcome:
@@ -128,13 +128,13 @@ def twin_linear_rate(case: Case, control: bool) -> Outcome:
 
 SEMI = dict(title="The lattice twin's law is the split semilinear grid model of eq. (clpPDEdsicon)",
             hypotheses=("r_1, r_2 one-sided, bounded on the orbit", "y0 >= 0 with total mass 1"), assumptions=(),
-            spaces=("euclidean", "heisenberg"))
+            spaces=("euclidean", "heisenberg"), statistical=True)
 
 
 @register("eq:clpPDEdsicon", "particles-lattice-twin-law", **SEMI, sense=">=",
           statement="Agents that jump with the chain of A_1^1 while moving and switch with the per-node fractions of "
                     "the exact reaction step have, per node and state, the law (w y_1, w y_2) of the Lie-split grid "
-                    "solution: 10^5 agents pass a chi^2 test at level ALPHA.",
+                    "solution: 10^5 agents pass a chi^2 test at level alpha.",
           quantity="chi^2 p-value of the (node, state) counts against the grid's masses",
           control="switching with the first-order probabilities F_i(y_2) dt instead of the exact fractions")
 def twin_semilinear_law(case: Case, control: bool) -> Outcome:

@@ -17,6 +17,7 @@ thm:solpo is checked on the boxes, where a boundary can leak.
 from __future__ import annotations
 
 import numpy as np
+from scipy import stats
 
 from repro.particles.ensemble import SphereCells, l1_distance, sampling_floor
 from repro.particles.hybrid import HybridConfig, simulate_hybrid
@@ -68,7 +69,7 @@ def _cells_and_mass(space):
 
 H4 = ("y^d >= 0 with integral 1", "r_1, r_2 one-sided, Lipschitz", "asmp2")
 #: what the three sphere checks share
-SPHERE = dict(hypotheses=H4, assumptions=("asmp2",), spaces=("sphere",), sense="<=", slow=True)
+SPHERE = dict(hypotheses=H4, assumptions=("asmp2",), spaces=("sphere",), sense="<=", slow=True, statistical=True)
 
 
 @register("lem:linfconvpos", "particles-moving-fraction", title="The moving fraction of the switching diffusion vanishes",
@@ -81,7 +82,11 @@ def moving_fraction(case: Case, control: bool) -> Outcome:
     run = _run(case, "mass-0.8" if control else "main")
     frac = [float(run.moving[s].mean()) for s in range(len(TIMES))]
     bound = MOVING_ALLOWANCE + 3.0 * np.sqrt(MOVING_ALLOWANCE / N)
-    return Outcome(frac[-1], float(bound), {"times": list(TIMES), "moving_fraction": frac, "N": N, "eps": run.config.eps})
+    # p-value: P(Bin(N, allowance) >= the moving count); effect size: the moving fraction over the allowance
+    k = int(run.moving[-1].sum())
+    return Outcome(frac[-1], float(bound), {"times": list(TIMES), "moving_fraction": frac, "N": N, "eps": run.config.eps,
+                                            "p_value": float(stats.binom.sf(k - 1, N, MOVING_ALLOWANCE)),
+                                            "effect_size": frac[-1] / MOVING_ALLOWANCE})
 
 
 @register("thm:L1-GAS", "particles-L1", title="The switching diffusion converges to y^d in L1",
@@ -96,8 +101,11 @@ def particles_L1(case: Case, control: bool) -> Outcome:
     cells, p = _cells_and_mass(case.space)
     L1 = [l1_distance(cells.counts(run.stopped_positions(s)), p, N) + 0.0 for s in range(len(TIMES))]
     fl = sampling_floor(p / p.sum(), N, streams("hybrid-floor", case.name).generator("floor"), reps=400)
+    # p-value: the normal tail of (L1 - floor mean) / floor sd; effect size: the relative excess over the floor
     return Outcome(L1[-1], fl.mean + 3.0 * fl.sd, {"times": list(TIMES), "L1": L1, "floor_mean": fl.mean,
-                                                   "floor_sd": fl.sd, "moving_fraction": float(run.moving[-1].mean())})
+                                                   "floor_sd": fl.sd, "moving_fraction": float(run.moving[-1].mean()),
+                                                   "p_value": float(stats.norm.sf((L1[-1] - fl.mean) / fl.sd)),
+                                                   "effect_size": float(L1[-1] / fl.mean - 1.0)})
 
 
 @register("prop:monprop", "particles-monotone", title="The stopped density moves monotonically towards y^d",
@@ -109,8 +117,11 @@ def particles_L1(case: Case, control: bool) -> Outcome:
 def particles_monotone(case: Case, control: bool) -> Outcome:
     run = _run(case, "two-sided" if control else "main")
     stops, starts = run.switches.sum(axis=0)
-    return Outcome(float(starts) / max(float(stops), 1.0), RESTART_ALLOWANCE,
-                   {"stops": int(stops), "restarts": int(starts), "N": N})
+    # p-value: P(Bin(stops, allowance) >= restarts); effect size: restarts / stops over the allowance
+    ratio = float(starts) / max(float(stops), 1.0)
+    return Outcome(ratio, RESTART_ALLOWANCE, {"stops": int(stops), "restarts": int(starts), "N": N,
+                                              "p_value": float(stats.binom.sf(int(starts) - 1, max(int(stops), 1), RESTART_ALLOWANCE)),
+                                              "effect_size": ratio / RESTART_ALLOWANCE})
 
 
 @register("thm:solpo", "particles-positivity", title="The switching diffusion keeps its mass and its counts nonnegative",

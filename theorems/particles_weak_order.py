@@ -20,7 +20,7 @@ from repro.particles.ensemble import slope
 from repro.particles.sde import SDEConfig, simulate
 
 from .cases import Case
-from .particles_common import streams
+from .particles_common import slope_test, streams
 from .registry import Outcome, register
 
 DTS = (0.032, 0.016, 0.008, 0.004)
@@ -32,7 +32,7 @@ BAND = (0.6, 1.4)
                     "reflection) falls like dt: the fitted slope over dt = 0.032, 0.016, 0.008, 0.004 lies in [0.6, 1.4], "
                     "with every error above 3 Monte Carlo standard deviations.",
           hypotheses=("f smooth, f >= c > 0", "Stratonovich reading"), assumptions=("asmp1",), spaces=("heisenberg",),
-          sense="in", slow=True, quantity="fitted slope of log |error| against log dt",
+          sense="in", slow=True, statistical=True, quantity="fitted slope of log |error| against log dt",
           control="the Ito reading of v: its error tends to the f^2-bias, not to 0 (slope <= 0)")
 def weak_order(case: Case, control: bool) -> Outcome:
     space = case.space
@@ -59,4 +59,4 @@ def weak_order(case: Case, control: bool) -> Outcome:
     resolved = all(e > 3 * s for e, s in zip(errs, sds))
     order = slope(DTS, errs) if resolved else float("nan")
     return Outcome(order, BAND, {"dt": list(DTS), "errors": errs, "mc_sd": sds, "all_errors_resolved": resolved,
-                                 "exact": exact, "grid_value_h": grid_value, "N": N, "T": T})
+                                 "exact": exact, "grid_value_h": grid_value, "N": N, "T": T, **slope_test(DTS, errs, 1.0)})

@@ -5,6 +5,16 @@ returns an :class:`Outcome` (what was measured and the bound it must meet).  The
 with ``control=True`` runs the *negative control*, which breaks one hypothesis or the
 discretization; the control is *caught* when its outcome violates the same criterion.  So the
 check and its control go through the same measurement code.
+
+**The statistical family.**  A check registered with ``statistical=True`` decides by a random
+test (fixed seeds).  The registry owns the false-failure budget of all of them: the family-wise
+rate ``FAMILY_ALPHA`` is split equally (Bonferroni) over the (statistical check, space) pairs
+actually registered, slow ones included, so each test rejects at level
+
+    alpha() = FAMILY_ALPHA / len(statistical_pairs()).
+
+Each statistical check puts its test's ``p_value`` and ``effect_size`` in its outcome's details;
+the record reports them with those of its negative control under ``details["power"]``.
 """
 
 from __future__ import annotations
@@ -47,6 +57,8 @@ class Check:
     #: structural assumptions of the statement ("asmp1", "asmp2", "chow"); each space records
     #: whether they hold (Space.hypotheses), and the record says so
     assumptions: tuple[str, ...] = ()
+    #: decided by a random test at level alpha() (module docstring)
+    statistical: bool = False
 
     def space_names(self) -> tuple[str, ...]:
         """The spaces this check runs on; ``"*"`` means every registered case."""
@@ -85,14 +97,18 @@ def margin(sense: Sense, measured: float, bound) -> float:
 
 ALL = "*"
 
+#: family-wise false-failure rate of all statistical checks together (default and slow)
+FAMILY_ALPHA = 1e-3
+
 
 def register(label: str, part: str, *, title: str, statement: str, hypotheses: tuple[str, ...],
              quantity: str, sense: Sense, control: str, spaces: tuple[str, ...] | str = ALL, slow: bool = False,
-             assumptions: tuple[str, ...] = ()):
+             assumptions: tuple[str, ...] = (), statistical: bool = False):
     """Decorator: register ``fn(case, control: bool) -> Outcome`` under ``label/part``.
 
     ``hypotheses`` are the statement's hypotheses in words; ``assumptions`` name the paper's
-    structural assumptions ("asmp1", "asmp2", "chow") whose status on each space is recorded.
+    structural assumptions ("asmp1", "asmp2", "chow") whose status on each space is recorded;
+    ``statistical=True`` puts the check in the statistical family (each space spends alpha()).
     """
 
     def deco(fn: Callable[..., Outcome]) -> Callable[..., Outcome]:
@@ -102,10 +118,28 @@ def register(label: str, part: str, *, title: str, statement: str, hypotheses: t
         if key in REGISTRY:
             raise ValueError(f"check {key} registered twice")
         REGISTRY[key] = Check(label, part, title, " ".join(statement.split()), hypotheses, spaces, quantity, sense,
-                              control, fn, f"{src}:{line}", slow, tuple(assumptions))
+                              control, fn, f"{src}:{line}", slow, tuple(assumptions), bool(statistical))
         return fn
 
     return deco
+
+
+def statistical_pairs() -> list[tuple[str, str]]:
+    """The (check key, space) pairs of the statistical family: every registered statistical check on
+    every space it names, slow ones included."""
+    return [(c.key, sp) for c in load_all().values() if c.statistical for sp in c.space_names()]
+
+
+def alpha() -> float:
+    """The level of each statistical test: FAMILY_ALPHA / len(statistical_pairs()) (Bonferroni)."""
+    return FAMILY_ALPHA / len(statistical_pairs())
+
+
+def power(outcome, control) -> dict[str, Any]:
+    """The p-value and effect size of a statistical check's test and of its negative control."""
+    get = lambda o, k: None if o is None else o.details.get(k)  # noqa: E731
+    return {"alpha": alpha(), "p_value": get(outcome, "p_value"), "effect_size": get(outcome, "effect_size"),
+            "control_p_value": get(control, "p_value"), "control_effect_size": get(control, "effect_size")}
 
 
 def _clean(x):
@@ -185,6 +219,8 @@ def run_check(check: Check, space: str) -> Record:
     passed = out is not None and satisfied(check.sense, out.measured, out.bound)
     caught = ctl is not None and not satisfied(check.sense, ctl.measured, ctl.bound)
     details = dict(out.details) if out else {}
+    if check.statistical:
+        details["power"] = power(out, ctl)
     status = {name: assumption_status(case.space, name) for name in check.assumptions}
     in_hyp = (True if all(v == "holds" for v in status.values())
               else False if any(v == "violated" for v in status.values()) else None)

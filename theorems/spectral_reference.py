@@ -2,7 +2,7 @@
 
 With a = b = 1, -(X1^2 + X2^2) = J^2 - J_x^2 (J_x the angular momentum about e1, the axis of
 B3 = [X1, X2] up to sign), so its eigenvalues are l(l+1) - m^2, l >= 0, |m| <= l: once per (l, m)
-on S^2 and 2l+1 times on SO(3) (Peter-Weyl); the gap is 1.  DESIGN.md, "Grids".
+on S^2 and 2l+1 times on SO(3) (Peter-Weyl); the gap is 1.  See docs/architecture.md, "Grids".
 
 * ``spec:sub-laplacian/reference``: the formula checked independently of it and of the grids, by
   a Galerkin computation on the polynomials of degree <= L restricted to the manifold (an

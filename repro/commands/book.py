@@ -3,7 +3,8 @@
 Generates the check report, the Section V reproduction and the benchmarks into
 book/_generated (about 10 minutes with --quick; longer at the paper's sizes), then runs
 'jupyter-book build book -W --keep-going' and checks that the seven Section V figures and every
-registered check are in the HTML.  Any warning or failed cell fails the build.
+registered check are in the HTML.  Any warning or failed cell fails the build.  Needs a source
+checkout (the book's sources are not in the wheel) and the book extra: pip install -e ".[book]".
 """
 
 from __future__ import annotations

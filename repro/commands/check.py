@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 
 from tqdm import tqdm
@@ -33,6 +34,11 @@ def _fmt(x) -> str:
 
 
 def main(args: argparse.Namespace) -> int:
+    from ..errors import require_output_file
+
+    out = require_output_file(args.out) if args.out is not None else None
+    if args.profile:  # the flag beats the environment, also for the profile loaded at import
+        os.environ["REPRO_PROFILE"] = args.profile
     from theorems import profiles
 
     profiles.load(args.profile)
@@ -47,10 +53,10 @@ def main(args: argparse.Namespace) -> int:
     for c, sp in tqdm(pairs, desc="checks", unit="check", disable=args.json or not sys.stderr.isatty()):
         records.append(run_check(c, sp))
     data = [r.to_json() for r in records]
-    if args.out:
+    if out is not None:
         from repro.io import write_json_atomic
 
-        write_json_atomic(args.out, data)
+        write_json_atomic(out, data)
     if args.json:
         print(json.dumps(data, indent=1))
     else:

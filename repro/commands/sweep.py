@@ -29,6 +29,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     bar.add_argument("--progress", action="store_true", default=None, help="always show the progress bar")
     bar.add_argument("--no-progress", action="store_false", dest="progress", help="never show the progress bar")
     p.add_argument("--tasks", action="store_true", help="list the registered tasks and their parameters, and exit")
+    p.add_argument("--yes", action="store_true", help="run a sweep above the size limit "
+                   "(repro.sweep.config.MAX_TASKS tasks; refused otherwise)")
 
 
 def _list_tasks() -> int:
@@ -46,7 +48,7 @@ def _list_tasks() -> int:
 
 
 def main(args: argparse.Namespace) -> int:
-    from ..errors import ReproInputError
+    from ..errors import ReproInputError, require_output_dir, require_reachable_scheduler
 
     if args.tasks:
         return _list_tasks()
@@ -56,9 +58,13 @@ def main(args: argparse.Namespace) -> int:
     from ..sweep.runner import RunOptions, run_sweep
 
     config = load(args.config)
+    config.require_size(allow_large=args.yes)
     options = RunOptions(out=args.out, serial=args.serial, scheduler=args.scheduler, workers=args.workers,
                          memory_limit=args.memory_limit, connect_timeout=args.connect_timeout,
                          progress=args.progress, table_format=args.table_format)
+    if args.scheduler is not None:  # probed here: a Dask client that fails to connect errs twice
+        require_reachable_scheduler(args.scheduler, args.connect_timeout)
+    require_output_dir(args.out)  # before any task runs
     result = run_sweep(config, options, command=" ".join(["repro", *sys.argv[1:]]) if sys.argv[1:2] == ["sweep"]
                        else None)
     for note in result.damaged:

@@ -113,7 +113,7 @@ def kde_agents() -> dict:
     target = lambda x: (1.0 + 0.5 * np.atleast_2d(x)[:, 2]) / space.volume  # noqa: E731
     cells = SphereCells(8, 16)
     p = cells.masses(target, space.volume)
-    N, T = 2000, 2.4
+    N = 2000
     x0 = space.sample_uniform(_streams("kde").generator("x0"), N)
     runs = {}
     for name, opts in (("stopped agents, own term left out (default)", {}),

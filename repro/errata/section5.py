@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from .. import provenance
+
 import numpy as np
 import sympy as sp
 
@@ -70,7 +72,7 @@ def forty_moving() -> dict:
 
     import pandas as pd
 
-    runs = pd.read_csv(reference_numbers()).set_index("setting")
+    runs = provenance.read_csv(reference_numbers()).set_index("setting")
     return {"probability densities": brockett_as_stated().to_dict(),
             "agent counts per volume": brockett_as_stated("agents").to_dict(),
             "moving at t = 100 s in the reference runs (data/), mean, sd, seeds":
@@ -89,7 +91,7 @@ def sixty_two() -> dict:
 
     import pandas as pd
 
-    runs = pd.read_csv(reference_numbers()).set_index("setting")
+    runs = provenance.read_csv(reference_numbers()).set_index("setting")
     return {"minimal k, normalized area": sphere_minimal_k("normalized area"), "minimal k, area": sphere_minimal_k("area"),
             "minimal k, agent counts (normalized area)": sphere_minimal_k("normalized area") / 1000,
             "moving at t = 100 s in the reference runs (k = 0.1), mean, sd, seeds":
@@ -116,7 +118,7 @@ def l1_comparison() -> dict:
     for floor in (0.001, 0.0):
         p = cell_masses(cells, brockett_balls(floor=floor))
         out[f"floor {floor}"] = {N: sampling_floor(p, N).mean for N in (1000, 10_000)}
-    runs = pd.read_csv(reference_numbers()).set_index("setting")
+    runs = provenance.read_csv(reference_numbers()).set_index("setting")
     keys = ("brockett-interacting: densities in agents per unit volume, D = 20", "brockett at the interacting example's N",
             "brockett at the paper's N")
     return {"sampling floor of the 10^3-cell L1 estimator (target floor -> N -> floor)": out,
@@ -126,9 +128,9 @@ def l1_comparison() -> dict:
 
 def reference_numbers():
     """The reference summaries of the Section V runs in data/ (full mode when present, else quick)."""
-    from pathlib import Path
+    from .._checkout import require_checkout
 
-    data = Path(__file__).resolve().parents[2] / "data"
+    data = require_checkout("the errata's reference runs (data/section5_numbers_*.csv)") / "data"
     full = data / "section5_numbers_full.csv"
     return full if full.exists() else data / "section5_numbers_quick.csv"
 
@@ -158,12 +160,14 @@ def eps_self_term() -> dict:
 @erratum("E-brockett-constants", location="l.896, l.1060", title="The Brockett targets' constants (examined)",
          claim="y^d = c [sum 1_B + 0.001] and y^d = c sum 1_B, balls of radius 12.5 at {25, 75}^3, c not given.",
          finding="Fine: the balls are disjoint (centre distance 50 > 25) and inside [0,100]^3; c = 1.5049e-5 with the "
-                 "floor and 1.5279e-5 without; the balls carry 98.5% of the mass with the floor.", status="fine")
+                 "floor and 1.5279e-5 without; with the floor the target is c (1 + 0.001) in the balls, which carry "
+                 "a mass c (1 + 0.001) |balls| = 0.98594.", status="fine")
 def brockett_constants() -> dict:
     from ..targets import brockett_balls
 
     a, b = brockett_balls(0.001), brockett_balls(0.0)
-    return {"c with floor": a.c, "c without floor": b.c, "mass in the balls with floor": a.c * a.support_volume}
+    return {"c with floor": a.c, "c without floor": b.c,
+            "mass in the balls with floor, c (1 + floor) |balls|": a.c * (1.0 + a.floor) * a.support_volume}
 
 
 @erratum("E-neumann-sub-laplacian", location="l.341, l.414", title="n . grad y_1 = 0 for a sub-Laplacian",

@@ -11,8 +11,6 @@ from typing import Any
 import numpy as np
 
 from .. import provenance
-from ..io import write_atomic
-from .config import ExampleConfig
 
 
 @dataclass
@@ -33,31 +31,44 @@ class ExampleResult:
     wall: float = 0.0
 
     ARRAYS = ("times", "l1", "snapshots", "positions", "moving", "moving_at")
+    #: the NPZ entry holding the scalars and the configuration as UTF-8 JSON
+    META = "meta_json"
 
-    def save(self, path: str | Path, command: str | None = None) -> Path:
-        path = Path(path)
+    def to_bytes(self) -> bytes:
+        """The result as one self-contained NPZ (arrays, plus the metadata as JSON); deterministic."""
         arrays = {k: getattr(self, k) for k in self.ARRAYS if getattr(self, k) is not None}
         arrays.update({f"extra_{k}": np.asarray(v) for k, v in self.extra.items() if isinstance(v, np.ndarray)})
-        buf = io.BytesIO()
-        np.savez_compressed(buf, **arrays)
-        write_atomic(path, lambda p: p.write_bytes(buf.getvalue()))
         meta = {"name": self.name, "seed": self.seed, "config": self.config, "l1_floor": self.l1_floor,
                 "wall": self.wall, "extra": {k: v for k, v in self.extra.items() if not isinstance(v, np.ndarray)}}
-        write_atomic(path.with_suffix(".json"), lambda p: p.write_text(json.dumps(meta, indent=1, default=str)))
-        provenance.write(path, provenance.collect(seeds=[self.seed], config=self.config, command=command))
-        return path
+        arrays[self.META] = np.frombuffer(json.dumps(meta, sort_keys=True, default=str).encode(), dtype=np.uint8)
+        buf = io.BytesIO()
+        _savez_deterministic(buf, arrays)
+        return buf.getvalue()
 
     @classmethod
-    def load(cls, path: str | Path) -> "ExampleResult":
-        path = Path(path)
-        meta = json.loads(path.with_suffix(".json").read_text())
-        with np.load(path) as z:
+    def from_bytes(cls, data: bytes) -> "ExampleResult":
+        with np.load(io.BytesIO(data)) as z:
             arrays = {k: z[k] for k in z.files}
+        meta = json.loads(arrays.pop(cls.META).tobytes().decode())
         extra = dict(meta.get("extra", {}))
         extra.update({k[len("extra_"):]: v for k, v in arrays.items() if k.startswith("extra_")})
         return cls(meta["name"], meta["seed"], meta["config"], arrays["times"], arrays["l1"], meta["l1_floor"],
                    arrays["snapshots"], arrays["positions"], arrays.get("moving"), arrays.get("moving_at"), extra,
                    meta.get("wall", 0.0))
+
+    def save(self, path: str | Path, command: str | None = None, record: dict[str, Any] | None = None,
+             inputs: list[dict[str, Any]] | None = None, data: bytes | None = None) -> Path:
+        """Write the NPZ atomically with its provenance sidecar (content hash, seeds, configuration)."""
+        blob = data if data is not None else self.to_bytes()
+        rec = record if record is not None else provenance.collect(seeds=[self.seed], config=self.config,
+                                                                   command=command)
+        return provenance.write_file(path, lambda p: p.write_bytes(blob), rec, inputs)
+
+    @classmethod
+    def load(cls, path: str | Path) -> "ExampleResult":
+        """Read a saved result after verifying it against its provenance record."""
+        provenance.verify(path)
+        return cls.from_bytes(Path(path).read_bytes())
 
     def at(self, t: float) -> int:
         """Index of curve time t."""
@@ -67,9 +78,14 @@ class ExampleResult:
         return i
 
 
-def config_of(result: ExampleResult) -> ExampleConfig:
-    c = dict(result.config)
-    c["beta"] = float(c["beta"])
-    for key in ("figures", "snapshots"):
-        c[key] = tuple(c[key])
-    return ExampleConfig(**c)
+def _savez_deterministic(buf, arrays: dict[str, np.ndarray]) -> None:
+    """``np.savez_compressed`` with fixed zip timestamps, so equal results give equal bytes."""
+    import zipfile
+
+    with zipfile.ZipFile(buf, "w", compression=zipfile.ZIP_DEFLATED) as zf:
+        for name, arr in arrays.items():
+            info = zipfile.ZipInfo(f"{name}.npy", date_time=(1980, 1, 1, 0, 0, 0))
+            info.compress_type = zipfile.ZIP_DEFLATED
+            member = io.BytesIO()
+            np.lib.format.write_array(member, np.asanyarray(arr), allow_pickle=False)
+            zf.writestr(info, member.getvalue())

@@ -5,7 +5,7 @@ Euclidean box
     c = w / h_k^2 across each interior face.  Dropping boundary faces is the zero-flux
     (Neumann) condition.
 
-Heisenberg lattice (DESIGN.md, "Brockett on the lattice")
+Heisenberg lattice (docs/architecture.md, "Grids")
     Lattice points q = (i h, j h, k h^2).  The time-h flows of the Brockett fields are lattice
     maps: X1: (i,j,k) -> (i+1, j, k-j), X2: (i,j,k) -> (i, j+1, k+i), and so are those of
     X1 + X2: (i+1, j+1, k+i-j) and X1 - X2: (i+1, j-1, k-i-j).  Each edge carries
@@ -20,7 +20,7 @@ Heisenberg lattice (DESIGN.md, "Brockett on the lattice")
     p_3 in [lo_3, hi_3]; its end cells are stretched to the faces, so sum w = |box| exactly.
     x3-faces (``boundary``).  A flow edge whose endpoint leaves through an x3-face is
     ``"clamp"``-ed to the end node of its target column (default), ``"mirror"``-ed in the face,
-    or ``"drop"``-ped.  Dropping, which the design notes suggest, imposes zero flux on each
+    or ``"drop"``-ped.  Dropping imposes zero flux on each
     field separately rather than the conormal condition sum_i (X_i . n) X_i u = 0; where an
     x1- or x2-face meets an x3-face the nodes then keep only one flow direction and the graph
     grows spurious near-zero eigenvalues localized on those box edges (lambda_1 = 0.233, 0.157,
@@ -37,19 +37,28 @@ import numpy as np
 import scipy.sparse as sps
 
 from ..errors import ReproInputError, require_choice, require_positive_scalar
-from ..spaces.boxes import EuclideanBox, HeisenbergBox
+from ..spaces.boxes import CoordinateBox, EuclideanBox, HeisenbergBox
 from .graph import WeightedGraph
 
 
 def _as_counts(n, d: int) -> tuple[int, ...]:
-    counts = (n,) * d if np.ndim(n) == 0 else tuple(n)
-    if len(counts) != d or any(int(c) != c or c < 2 for c in counts):
-        raise ReproInputError(f"cells per side must be {d} integers >= 2; got {n!r}")
+    """``n`` cells per side (one integer, or d of them), each a whole number >= 2."""
+    counts = (n,) * d if np.ndim(n) == 0 else tuple(np.ravel(n))
+
+    def whole(c) -> bool:
+        if isinstance(c, (bool, np.bool_)) or not isinstance(c, (int, float, np.integer, np.floating)):
+            return False
+        return bool(np.isfinite(c)) and float(c).is_integer() and bool(c >= 2)
+
+    if len(counts) != d or not all(whole(c) for c in counts):
+        raise ReproInputError(f"cells per side must be {d} whole numbers >= 2 (one, or one per axis); got {n!r}")
     return tuple(int(c) for c in counts)
 
 
 def euclidean_box_graph(box: EuclideanBox, n) -> WeightedGraph:
     """Cell-centred Neumann Laplacian on ``box`` with ``n`` cells per side (int or tuple)."""
+    if not isinstance(box, CoordinateBox):
+        raise ReproInputError(f"euclidean_box_graph needs a box space (e.g. EuclideanBox); got {type(box).__name__}")
     d = box.ambient_dim
     counts = _as_counts(n, d)
     h = box.lengths / np.asarray(counts)
@@ -85,8 +94,14 @@ def heisenberg_lattice(box: HeisenbergBox, h: float, theta: float = 0.5, edges: 
     """The Brockett lattice box with spacing (h, h, h^2); see the module docstring.
 
     ``edges="four"`` mixes the X1, X2 and X1 +- X2 flow edges with weights theta and
-    (1-theta)/2; ``edges="two"`` keeps only X1, X2 (two components: a negative control).
+    (1-theta)/2; ``edges="two"`` keeps only X1, X2.  With the default ``boundary="clamp"`` that
+    lattice is still connected for h <= 1/8 (a few nodes at the x3-faces are isolated at h = 1/4,
+    1/6); with ``boundary="drop"`` (the negative control) it splits into two parity classes of
+    equal size plus 1/h small pieces along the edges where the x3-faces meet the sides x1 = lo1,
+    x2 = lo2 (10, 14, 18 components at h = 1/8, 1/12, 1/16).
     """
+    if not isinstance(box, CoordinateBox):
+        raise ReproInputError(f"heisenberg_lattice needs a box space (e.g. HeisenbergBox); got {type(box).__name__}")
     h = require_positive_scalar("lattice spacing h", h)
     require_choice("edge set", edges, ("four", "two"))
     require_choice("x3-face treatment", boundary, ("drop", "clamp", "mirror"))
@@ -195,10 +210,5 @@ def _merge_strays(w: np.ndarray, points: np.ndarray, C: sps.csr_matrix, column: 
     return w[idx], points[idx], C[idx][:, idx].tocsr(), int((~keep).sum())
 
 
-def refine_levels(base: int, levels: int) -> list[int]:
-    """Cells per unit length at successive dyadic refinements."""
-    return [base * 2**k for k in range(levels)]
-
-
-__all__ = ["euclidean_box_graph", "heisenberg_lattice", "refine_levels"]
+__all__ = ["euclidean_box_graph", "heisenberg_lattice"]
 _ = math

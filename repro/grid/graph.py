@@ -1,4 +1,4 @@
-"""The weighted graph every grid is (DESIGN.md, "Grids").
+"""The weighted graph every grid is (docs/architecture.md, "Grids").
 
 Nodes i carry volumes w_i > 0 and positions; symmetric conductances c_ij = c_ji >= 0 come from
 the vector fields.  Nothing here knows which space produced the graph.

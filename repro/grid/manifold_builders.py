@@ -1,4 +1,4 @@
-"""Graph builders on the compact manifolds S^2 and SO(3) (DESIGN.md, "S^2 and SO(3)").
+"""Graph builders on the compact manifolds S^2 and SO(3) (docs/architecture.md, "Grids").
 
 Every edge is an exact flow of a horizontal field; its endpoint is carried to mesh nodes with
 nonnegative weights, and the conductances are symmetrized, c_ij = (w_i Q_ij + w_j Q_ji)/2 with

@@ -13,7 +13,7 @@ import numpy as np
 import scipy.sparse as sps
 import scipy.sparse.linalg as spla
 
-from ..errors import ReproInputError, require_choice
+from ..errors import ReproInputError, require_choice, require_count, require_nonnegative_scalar
 from .operator import GeneratorA
 
 
@@ -33,8 +33,10 @@ class Spectrum:
 def low_spectrum(op: GeneratorA, k: int = 8, method: str = "auto", tol: float = 1e-10) -> Spectrum:
     """The ``k`` smallest eigenpairs of A_a^b (k < number of nodes)."""
     require_choice("eigen method", method, ("auto", "dense", "shift-invert", "lobpcg"))
+    tol = require_nonnegative_scalar("eigen tolerance tol", tol)
+    k = require_count("number of eigenpairs k", k, 1)
     n = op.graph.n
-    if not 1 <= k < n:
+    if not k < n:
         raise ReproInputError(f"k must satisfy 1 <= k < {n} (the number of nodes); got {k}")
     L, m = op.pencil()
     if method == "auto":

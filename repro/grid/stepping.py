@@ -4,7 +4,9 @@
   exp(-tA) = sum_k Poisson(k; q t) P^k with P = I - A/q >= 0 entrywise for q >= max A_ii.
   Every term is nonnegative, so positivity is exact (not merely to rounding), mass is kept to
   rounding (1^T W P = 1^T W), and the Poisson tail is truncated below ``tol``.
-  ``method="expm_multiply"`` uses scipy's truncated Taylor scheme instead.
+  ``method="expm_multiply"`` uses scipy's truncated Taylor scheme instead.  Both cost about
+  q t products with the matrix; a step above :data:`MAX_WORK` matrix-entry updates (about a
+  minute) is refused with a one-line error rather than left to run for hours.
 * ``ImplicitEuler`` solves (I + dt A) y^{n+1} = y^n.  With z = a y this is the SPD system
   (W/a + dt L) z = W y^n, solved by preconditioned CG (Jacobi or smoothed-aggregation AMG):
   no dense or LU route, so it scales to 10^6 nodes.  I + dt A is an M-matrix, hence positive;
@@ -27,6 +29,8 @@ from .operator import GeneratorA
 
 #: largest q*t handled in one uniformization block (keeps Poisson weights well inside float range)
 _BLOCK = 400.0
+#: largest step, in matrix-entry updates (products with P times its stored entries), that exp_step takes
+MAX_WORK = 2e10
 
 
 def _poisson_weights(lam: float, tol: float) -> np.ndarray:
@@ -53,23 +57,44 @@ def _uniformized(op: GeneratorA) -> tuple[float, CSRMatVec]:
     return cached
 
 
+def _blocks(qt: float) -> int:
+    """Number of uniformization blocks for the Poisson rate q t."""
+    return max(1, int(np.ceil(qt / _BLOCK)))
+
+
+def _products(qt: float) -> float:
+    """Products with P of a uniformization step of Poisson rate q t (an upper bound)."""
+    nblocks = _blocks(qt)
+    lam = qt / nblocks
+    return nblocks * (lam + 10.0 * sqrt(lam + 1.0) + 30.0)
+
+
 def exp_step(op: GeneratorA, y: np.ndarray, t: float, method: str = "uniformization", tol: float = 1e-16) -> np.ndarray:
-    """T(t) y = exp(-t A_a^b) y for t >= 0."""
+    """T(t) y = exp(-t A_a^b) y for t >= 0; a step costing more than MAX_WORK entry updates is refused."""
     require_choice("exponential method", method, ("uniformization", "expm_multiply"))
     y = as_float_array("y", y, (op.graph.n,))
-    t = float(t)
+    try:
+        t = float(t)
+    except (TypeError, ValueError):
+        raise ReproInputError(f"time t must be a number >= 0; got {t!r}") from None
     if not np.isfinite(t) or t < 0:
-        raise ReproInputError(f"time must be finite and >= 0; got {t}")
-    if t == 0.0:
+        raise ReproInputError(f"time t must be finite and >= 0; got {t}")
+    tol = require_positive_scalar("Poisson tail tolerance tol", tol)
+    if t == 0.0 or op.rate == 0.0:
         return y.copy()
+    products = _products(op.rate * t)
+    work = products * (op.matrix.nnz + op.graph.n)
+    if work > MAX_WORK:
+        raise ReproInputError(
+            f"exp_step t = {t:g} needs about {products:.3g} products with the {op.graph.n}-node matrix (q t = "
+            f"{op.rate * t:.3g}), above the bound MAX_WORK = {MAX_WORK:.3g} entry updates; take t below "
+            f"{t * MAX_WORK / work:.3g}, or use the equilibrium, which T(t) y approaches as exp(-lambda_1 t) (thm:stablin)")
     A = op.matrix
     if method == "expm_multiply":
         with np.errstate(under="ignore"):
             return spla.expm_multiply(-t * A, y)
-    if op.rate == 0.0:
-        return y.copy()
     q, matvec = _uniformized(op)
-    nblocks = max(1, int(np.ceil(q * t / _BLOCK)))
+    nblocks = _blocks(q * t)
     weights = _poisson_weights(q * t / nblocks, tol / nblocks)
     out = y.copy()
     term, nxt = np.empty_like(y), np.empty_like(y)

@@ -17,7 +17,8 @@ Targets (``CompiledTarget``) are arrays a numba kernel can evaluate:
   that one evaluation tests at most a few balls;
 * :class:`CosineTarget`: f = (1 + alpha prod_k cos(pi n_k (x_k - lo_k) / L_k)) / |Omega|, smooth
   and bounded below, with its exact gradient;
-* on S^2 a UnionTarget of caps with a floor (piecewise constant), on SO(3) the diagonal target
+* on S^2 a UnionTarget of caps with a floor (piecewise constant), or the smooth
+  :class:`ZonalTarget` f = (1 + alpha x . e) / |S^2|; on SO(3) the diagonal target
   :class:`So3DiagonalTarget` f = c (A_11^2 + A_22^2 + A_33^2 + floor) (the Section V target
   with a floor that keeps it bounded below).
 """
@@ -34,7 +35,7 @@ from ..errors import ReproInputError, as_float_array, require_choice, require_po
 from ..feedback import LAWS
 from ..targets import UnionTarget
 
-KIND_CONSTANT, KIND_BALLS, KIND_COSINE, KIND_CAPS, KIND_SO3DIAG = 0, 1, 2, 3, 4
+KIND_CONSTANT, KIND_BALLS, KIND_COSINE, KIND_CAPS, KIND_SO3DIAG, KIND_ZONAL = 0, 1, 2, 3, 4, 5
 LAW_CODES = {"diffusion": 0, "ito": 1, "drift": 2}
 assert set(LAW_CODES) == set(LAWS)
 
@@ -106,7 +107,7 @@ class CompiledTarget:
 
     @property
     def smooth(self) -> bool:
-        return self.kind in (KIND_CONSTANT, KIND_COSINE, KIND_SO3DIAG)
+        return self.kind in (KIND_CONSTANT, KIND_COSINE, KIND_SO3DIAG, KIND_ZONAL)
 
     def density(self, x: np.ndarray) -> np.ndarray:
         """f at points (numpy), the same function the kernels evaluate (normalized when the source is)."""
@@ -133,6 +134,32 @@ class So3DiagonalTarget:
     def __call__(self, x: np.ndarray) -> np.ndarray:
         A = np.atleast_2d(np.asarray(x, dtype=np.float64)).reshape(-1, 9)
         return (A[:, 0] ** 2 + A[:, 4] ** 2 + A[:, 8] ** 2 + self.floor) / (1.0 + self.floor)
+
+
+@dataclass(frozen=True)
+class ZonalTarget:
+    """f(x) = (1 + alpha x . e) / volume on S^2, e a unit axis: smooth, bounded below by
+    (1 - |alpha|) / volume, of integral 1 for the area of total ``volume`` (x . e has mean 0)."""
+
+    alpha: float = 0.5
+    axis: tuple[float, float, float] = (0.0, 0.0, 1.0)
+    volume: float = 1.0
+
+    def __post_init__(self) -> None:
+        if not abs(float(self.alpha)) < 1.0:
+            raise ReproInputError(f"alpha must satisfy |alpha| < 1 (f bounded below); got {self.alpha}")
+        e = as_float_array("zonal axis", self.axis, shape=(3,))
+        if abs(np.linalg.norm(e) - 1.0) > 1e-12:
+            raise ReproInputError(f"the zonal axis must be a unit vector; |e| = {np.linalg.norm(e):.6g}")
+        object.__setattr__(self, "axis", tuple(float(v) for v in e))
+        object.__setattr__(self, "volume", require_positive_scalar("total area", self.volume))
+
+    def __call__(self, x: np.ndarray) -> np.ndarray:
+        return (1.0 + self.alpha * np.atleast_2d(x) @ np.asarray(self.axis)) / self.volume
+
+    def gradient(self, x: np.ndarray) -> np.ndarray:
+        """The gradient of the linear extension to R^3 (its tangential part is the gradient on S^2)."""
+        return np.broadcast_to(self.alpha * np.asarray(self.axis) / self.volume, np.atleast_2d(x).shape).copy()
 
 
 def uniform(dim: int = 3) -> CompiledTarget:
@@ -182,6 +209,9 @@ def compile_target(target, lo=None, hi=None) -> CompiledTarget:
             raise ReproInputError("the SDE needs a target bounded below (v = D / y^d); give the SO(3) target a floor > 0")
         return CompiledTarget(KIND_SO3DIAG, np.array([1.0 / (1.0 + target.floor), target.floor]), np.zeros((0, 9)),
                               np.zeros((1, 1), np.int32), target, "so3-diagonal", {"floor": target.floor})
+    if isinstance(target, ZonalTarget):
+        return CompiledTarget(KIND_ZONAL, np.array([1.0 / target.volume, target.alpha, *target.axis]), np.zeros((0, 3)),
+                              np.zeros((1, 1), np.int32), target, "zonal", {"alpha": target.alpha, "axis": target.axis})
     if isinstance(target, UnionTarget) and target.kind == "cap":
         if not target.floor > 0:
             raise ReproInputError("the SDE needs a target bounded below (v = D / y^d); give the cap target a floor > 0")
@@ -223,6 +253,8 @@ def sample(target, space, rng: np.random.Generator, n: int) -> np.ndarray:
     n = require_count("number of points", n)
     if target is None:
         return space.sample_uniform(rng, n)
+    if isinstance(target, UnionTarget):
+        target.require_inside(space)
     if isinstance(target, UnionTarget) and target.kind == "ball":
         C = np.asarray(target.centers, float)
         p_in = target.c * target.support_volume
@@ -249,6 +281,8 @@ def sample(target, space, rng: np.random.Generator, n: int) -> np.ndarray:
         bound = (1.0 + abs(target.alpha)) / target.volume
     elif isinstance(target, So3DiagonalTarget):
         bound = (3.0 + target.floor) / (1.0 + target.floor)
+    elif isinstance(target, ZonalTarget):
+        bound = (1.0 + abs(target.alpha)) / target.volume
     out, need = [], n
     while need > 0:
         cand = space.sample_uniform(rng, max(2 * need, 256))
@@ -332,6 +366,8 @@ def f_value(kind, params, centers, lut, x):
         return params[0] * params[1]
     if kind == 4:
         return params[0] * (x[0] * x[0] + x[4] * x[4] + x[8] * x[8] + params[1])
+    if kind == 5:
+        return params[0] * (1.0 + params[1] * (params[2] * x[0] + params[3] * x[1] + params[4] * x[2]))
     return f3(kind, params, centers, lut, x[0], x[1], x[2])
 
 
@@ -345,6 +381,10 @@ def f_gradient(kind, params, x, out):
         out[0] = 2.0 * params[0] * x[0]
         out[4] = 2.0 * params[0] * x[4]
         out[8] = 2.0 * params[0] * x[8]
+        return
+    if kind == 5:
+        for k in range(3):
+            out[k] = params[0] * params[1] * params[2 + k]
         return
     if kind != 2:
         return
@@ -394,7 +434,7 @@ def controls_numpy(law: str, D: float, target: CompiledTarget, fields, x: np.nda
     x = np.atleast_2d(x)
     f = target.density(x)
     v = np.array([v_of_f(code, D, fi) for fi in f])
-    if target.kind in (KIND_COSINE, KIND_SO3DIAG):
+    if target.kind in (KIND_COSINE, KIND_SO3DIAG, KIND_ZONAL):
         grad = np.zeros_like(x)
         for i in range(len(x)):
             f_gradient(target.kind, target.params, x[i], grad[i])
@@ -405,5 +445,5 @@ def controls_numpy(law: str, D: float, target: CompiledTarget, fields, x: np.nda
     return u, v
 
 
-__all__ = ["CosineTarget", "So3DiagonalTarget", "CompiledTarget", "compile_target", "uniform", "sample", "law_code", "controls_numpy",
-           "KIND_CONSTANT", "KIND_BALLS", "KIND_COSINE", "KIND_CAPS", "KIND_SO3DIAG", "f3", "f_value", "ball_index3"]
+__all__ = ["CosineTarget", "So3DiagonalTarget", "ZonalTarget", "CompiledTarget", "compile_target", "uniform", "sample", "law_code", "controls_numpy",
+           "KIND_CONSTANT", "KIND_BALLS", "KIND_COSINE", "KIND_CAPS", "KIND_SO3DIAG", "KIND_ZONAL", "f3", "f_value", "ball_index3"]

@@ -21,7 +21,7 @@ import numba as nb
 import numpy as np
 from scipy import integrate, stats as sps_stats
 
-from ..errors import ReproInputError, as_float_array, require_count
+from ..errors import ReproInputError, as_float_array, require_count, require_nonnegative_scalar, same_shape_arrays
 from ..grid.graph import WeightedGraph
 
 #: runs with at least this many agent-steps show a progress bar unless told otherwise
@@ -202,7 +202,10 @@ def _disk_rect_area(rho: float, a: float, b: float, c: float, d: float) -> float
         if x * x + y * y <= rho * rho:
             return sx * sy * x * y
         u0 = np.sqrt(max(rho * rho - y * y, 0.0))
-        G = lambda u: 0.5 * (u * np.sqrt(max(rho * rho - u * u, 0.0)) + rho * rho * np.arcsin(min(u / rho, 1.0)))
+
+        def G(u: float) -> float:
+            return 0.5 * (u * np.sqrt(max(rho * rho - u * u, 0.0)) + rho * rho * np.arcsin(min(u / rho, 1.0)))
+
         return sx * sy * (y * u0 + G(x) - G(u0))
 
     return F(b, d) - F(a, d) - F(b, c) + F(a, c)
@@ -284,11 +287,11 @@ def _cell_boxes(cells: GridCells) -> np.ndarray:
 def l1_distance(counts: np.ndarray, p: np.ndarray, n_total: int | None = None) -> float:
     """sum_i |n_i / N - p_i|, N = sum_i n_i unless ``n_total`` is given (e.g. all agents, when the
     counts are those of the stopped ones and p has the target's full mass)."""
-    counts = np.asarray(counts, dtype=np.float64)
-    N = counts.sum() if n_total is None else float(n_total)
+    counts, p = same_shape_arrays("counts", counts, "cell masses p", p)
+    N = counts.sum() if n_total is None else require_nonnegative_scalar("n_total", n_total)
     if N <= 0:
         raise ReproInputError("the ensemble is empty (no agents counted)")
-    return float(np.abs(counts / N - np.asarray(p)).sum())
+    return float(np.abs(counts / N - p).sum())
 
 
 def binomial_mad(n: int, p: np.ndarray) -> np.ndarray:
@@ -337,10 +340,16 @@ class Chi2:
 def chi2_test(counts: np.ndarray, p: np.ndarray, min_expected: float = 5.0) -> Chi2:
     """Pearson chi^2 of counts against cell masses p; bins with expected < min_expected are pooled
     (smallest first, into groups reaching min_expected)."""
-    counts = np.asarray(counts, dtype=np.float64)
-    p = np.asarray(p, dtype=np.float64)
-    N = counts.sum()
-    E = N * p / p.sum()
+    counts, p = same_shape_arrays("counts", counts, "cell masses p", p)
+    if counts.ndim != 1 or counts.size < 2:
+        raise ReproInputError(f"chi2_test needs 1-d counts over at least 2 cells; got shape {counts.shape}")
+    if counts.min() < 0 or p.min() < 0:
+        raise ReproInputError(f"counts and cell masses must be >= 0; their minima are {counts.min():g} and {p.min():g}")
+    N, P = counts.sum(), p.sum()
+    if N <= 0 or P <= 0:
+        raise ReproInputError(f"chi2_test needs positive totals; the counts sum to {N:g} and p to {P:g}")
+    min_expected = require_nonnegative_scalar("min_expected", min_expected)
+    E = N * p / P
     order = np.argsort(E, kind="stable")
     groups = np.empty(E.size, np.int64)
     g, acc = 0, 0.0

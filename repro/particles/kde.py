@@ -31,7 +31,7 @@ import numba as nb
 import numpy as np
 from scipy import integrate
 
-from ..errors import ReproInputError, as_float_array, require_choice, require_positive_scalar
+from ..errors import ReproInputError, as_float_array, require_choice, require_count, require_positive_scalar
 from .threads import threads_for
 
 GEOMETRIES = ("euclidean", "sphere")
@@ -185,8 +185,7 @@ class BumpKDE:
                                    else as_float_array("kernel sources", self.sources))
         if src.ndim != 2 or src.shape[1] != 3:
             raise ReproInputError(f"kernel sources must have shape (n, 3); got {src.shape}")
-        if int(self.n_norm) < 1:
-            raise ReproInputError(f"the normalizing agent count N_p must be >= 1; got {self.n_norm}")
+        n_norm = require_count("the normalizing agent count N_p (n_norm)", self.n_norm, 1)
         if self.geometry == "sphere":
             if eps > pi:
                 raise ReproInputError(f"the geodesic kernel needs eps <= pi; got {eps}")
@@ -213,6 +212,7 @@ class BumpKDE:
         order, start, ssrc = _build(src, lo, h, n)
         object.__setattr__(self, "sources", src)
         object.__setattr__(self, "eps", eps)
+        object.__setattr__(self, "n_norm", n_norm)
         object.__setattr__(self, "_grid", (lo, h, n, r, order, start, ssrc, reach))
 
     @property

@@ -107,10 +107,6 @@ def space_code(space: Space) -> int:
                           "there are steppers for 'euclidean', 'heisenberg', 'sphere' and 'so3'")
 
 
-def n_fields(space: int, d: int) -> int:
-    return 2 if space == 1 else d
-
-
 # ------------------------------------------------------------------ compiled step ----
 
 @nb.njit(cache=True, inline="always")
@@ -303,12 +299,12 @@ def displace(space, mode, x, W, lo, hi, tmp, stats):
 
 @nb.njit(parallel=True, cache=True)
 def _run_box(space, mode, scheme, law, D, dt, nsteps, X, alive, region, lo, hi, kind, params, ctr, lut, gens, bounds,
-             stats, nfields):
+             stats, nfields, fast_paths):
     N, d = X.shape
     m = 2 if space == 1 else d
     sq = np.sqrt(2.0 * dt)
     # the common case runs on scalars: law b = a, a Heun / midpoint / Ito step, a reflecting box
-    fast = law == 0 and (scheme == 0 or scheme == 1 or scheme == 4) and mode != 3 and nfields >= m
+    fast = fast_paths and law == 0 and (scheme == 0 or scheme == 1 or scheme == 4) and mode != 3 and nfields >= m
     h = 1.0 if scheme == 0 else 0.5
     lo0, lo1, lo2 = lo[0], lo[1], lo[2]
     hi0, hi1, hi2 = hi[0], hi[1], hi[2]
@@ -396,7 +392,7 @@ def _run_box(space, mode, scheme, law, D, dt, nsteps, X, alive, region, lo, hi, 
                         for i in range(m):
                             c[i] = sq * xi[i]
                         r = region[a]
-                        if r >= 0:  # inside ball r: accept the whole step if it ends in the ball and the box
+                        if r >= 0 and fast_paths:  # inside ball r: accept the step if it ends in the ball and the box
                             vin = D / (params[0] * (1.0 + params[1]))
                             velocity(space, x, c, W)
                             e0 = x[0] + vin * W[0] - ctr[r, 0]
@@ -493,10 +489,46 @@ def manifold_field_dot(space, x, i, g):
     return s
 
 
+@nb.njit(cache=True)
+def step_manifold(scheme, space, law, D, dt, x, xi, c, xp, grad, R, kind, params, ctr, lut):
+    """One step of eq. (SDEhol) on S^2 or SO(3) from x, given standard normals xi: the end point
+    xp = exp(sum_i (v* sqrt(2 dt) xi_i + u_i dt) B_i) acting on x, with v* of the scheme."""
+    sq = np.sqrt(2.0 * dt)
+    f0 = f_value(kind, params, ctr, lut, x)
+    v0 = v_of_f(law, D, f0)
+    uf = u_factor(law, D, f0)
+    if law != 0 or scheme == 2:
+        f_gradient(kind, params, x, grad)
+    for i in range(2):
+        c[i] = v0 * sq * xi[i]
+        if law != 0:
+            c[i] += dt * uf * manifold_field_dot(space, x, i, grad)
+    if scheme == 0 or scheme == 1:
+        h = 1.0 if scheme == 0 else 0.5
+        c0, c1 = c[0], c[1]
+        c[0] = h * c0
+        c[1] = h * c1
+        rotate_point(space, c, x, R, xp)
+        c[0] = c0
+        c[1] = c1
+        v1 = v_of_f(law, D, f_value(kind, params, ctr, lut, xp))
+        vs = 0.5 * (v0 + v1) if scheme == 0 else v1
+        for i in range(2):
+            c[i] += (vs - v0) * sq * xi[i]
+    elif scheme == 2:
+        dvf = dv_df(law, D, f0)
+        for i in range(2):
+            c[i] += dt * v0 * dvf * manifold_field_dot(space, x, i, grad)
+    rotate_point(space, c, x, R, xp)
+    if space == 2:  # keep |x| = 1 to rounding
+        nrm = np.sqrt(xp[0] * xp[0] + xp[1] * xp[1] + xp[2] * xp[2])
+        for k in range(3):
+            xp[k] /= nrm
+
+
 @nb.njit(parallel=True, cache=True)
 def _run_manifold(space, scheme, law, D, dt, nsteps, X, kind, params, ctr, lut, gens, bounds, nfields):
     N, d = X.shape
-    sq = np.sqrt(2.0 * dt)
     for ch in nb.prange(bounds.shape[0] - 1):
         rng = gens[np.int64(ch)]
         x = np.empty(d)
@@ -511,39 +543,9 @@ def _run_manifold(space, scheme, law, D, dt, nsteps, X, kind, params, ctr, lut, 
                     x[k] = X[a, k]
                 xi[0] = rng.standard_normal()
                 xi[1] = rng.standard_normal() if nfields > 1 else 0.0
-                f0 = f_value(kind, params, ctr, lut, x)
-                v0 = v_of_f(law, D, f0)
-                uf = u_factor(law, D, f0)
-                if law != 0 or scheme == 2:
-                    f_gradient(kind, params, x, grad)
-                for i in range(2):
-                    c[i] = v0 * sq * xi[i]
-                    if law != 0:
-                        c[i] += dt * uf * manifold_field_dot(space, x, i, grad)
-                if scheme == 0 or scheme == 1:
-                    h = 1.0 if scheme == 0 else 0.5
-                    c0, c1 = c[0], c[1]
-                    c[0] = h * c0
-                    c[1] = h * c1
-                    rotate_point(space, c, x, R, xp)
-                    c[0] = c0
-                    c[1] = c1
-                    v1 = v_of_f(law, D, f_value(kind, params, ctr, lut, xp))
-                    vs = 0.5 * (v0 + v1) if scheme == 0 else v1
-                    for i in range(2):
-                        c[i] += (vs - v0) * sq * xi[i]
-                elif scheme == 2:
-                    dvf = dv_df(law, D, f0)
-                    for i in range(2):
-                        c[i] += dt * v0 * dvf * manifold_field_dot(space, x, i, grad)
-                rotate_point(space, c, x, R, xp)
-                if space == 2:  # keep |x| = 1 to rounding
-                    nrm = np.sqrt(xp[0] * xp[0] + xp[1] * xp[1] + xp[2] * xp[2])
-                    for k in range(3):
-                        xp[k] /= nrm
+                step_manifold(scheme, space, law, D, dt, x, xi, c, xp, grad, R, kind, params, ctr, lut)
                 for k in range(d):
                     X[a, k] = xp[k]
-
 
 
 def _steps(name: str, t: float, dt: float) -> int:
@@ -553,23 +555,26 @@ def _steps(name: str, t: float, dt: float) -> int:
     return n
 
 
-def _advance_block(boxed, code, mode, scheme, law, config, n, X, alive, region, lo, hi, tgt, gens, bounds, stats):
+def _advance_block(boxed, code, mode, scheme, law, config, n, X, alive, region, lo, hi, tgt, gens, bounds, stats,
+                   fast_paths):
     """n steps of every agent (one compiled call)."""
     nf = 1 if config.fields == "first" else 1 << 20
     if boxed:
         _run_box(code, mode, scheme, law, config.D, config.dt, n, X, alive, region, lo, hi, tgt.kind, tgt.params,
-                 tgt.centers, tgt.lut, gens, bounds, stats, nf)
+                 tgt.centers, tgt.lut, gens, bounds, stats, nf, fast_paths)
     else:
         _run_manifold(code, scheme, law, config.D, config.dt, n, X, tgt.kind, tgt.params, tgt.centers, tgt.lut, gens,
                       bounds, nf)
 
 
 def simulate(space: Space, x0, times, config: SDEConfig, target=None, streams: Streams | None = None,
-             progress: bool | None = None) -> SDERun:
+             progress: bool | None = None, fast_paths: bool = True) -> SDERun:
     """Positions of the agents started at ``x0`` (N, d) at each time in ``times`` (multiples of dt).
 
     ``target`` is None (f = 1, a = b = 1); on the boxes a UnionTarget of balls (Section V) or a
-    CosineTarget; on S^2 a UnionTarget of caps; on SO(3) a So3DiagonalTarget (all with a floor).
+    CosineTarget; on S^2 a UnionTarget of caps or a ZonalTarget; on SO(3) a So3DiagonalTarget (all
+    with a floor).  ``fast_paths=False`` sends every box agent through the general steps
+    (``step_box``, ``step_exact``) that the scalar fast paths specialize, with the same draws.
     """
     from .ensemble import progress_bar
 
@@ -622,7 +627,7 @@ def simulate(space: Space, x0, times, config: SDEConfig, target=None, streams: S
                 n = min(block, target_step - done)
                 with threads_for(n * N):
                     _advance_block(boxed, code, mode, scheme, law, config, n, X, alive, region, lo, hi, tgt, gens, bounds,
-                                   stats)
+                                   stats, bool(fast_paths))
                 done += n
                 bar.update(n * N)
             out[s] = X
@@ -634,4 +639,4 @@ def simulate(space: Space, x0, times, config: SDEConfig, target=None, streams: S
 
 
 __all__ = ["SDEConfig", "SDERun", "SCHEMES", "BOUNDARIES", "MANIFOLD_CODES", "simulate", "step_box", "step_exact",
-           "displace", "space_code", "field_dot", "rodrigues", "rotate_point", "manifold_field_dot"]
+           "displace", "space_code", "field_dot", "rodrigues", "rotate_point", "manifold_field_dot", "step_manifold"]

@@ -7,6 +7,7 @@ with the package, and saved by :func:`save` as PNG and PDF (atomically, with pro
 from __future__ import annotations
 
 import contextlib
+from importlib import resources
 from pathlib import Path
 from typing import Any, Iterator
 
@@ -15,7 +16,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
-RC = Path(__file__).with_name("matplotlibrc")
+RC = resources.files("repro.plotting") / "matplotlibrc"
 
 
 @contextlib.contextmanager

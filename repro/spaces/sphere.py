@@ -233,7 +233,7 @@ def _random_polynomial(rng: np.random.Generator, degree: int, dim: int):
     """A random polynomial of total degree <= ``degree`` in ``dim`` variables and its gradient."""
     exps = [e for e in np.ndindex(*(degree + 1,) * dim) if sum(e) <= degree]
     coef = rng.standard_normal(len(exps))
-    E = np.array(exps)
+    E: np.ndarray = np.array(exps)
 
     def f(x):
         return np.prod(x[:, None, :] ** E[None, :, :], axis=2) @ coef

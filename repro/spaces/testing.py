@@ -16,11 +16,15 @@ from .sphere import Sphere
 
 def rng_for(key: Hashable | Iterable[int]) -> np.random.Generator:
     """A generator keyed by ``key`` (an int, a tuple of ints, or anything with a stable str)."""
+    entropy: list[int]
     if isinstance(key, int):
-        key = [key]
-    elif isinstance(key, str) or not all(isinstance(k, (int, np.integer)) for k in key):
-        key = [ord(c) for c in str(key)]
-    return np.random.default_rng(np.random.SeedSequence(list(key)))
+        entropy = [key]
+    elif isinstance(key, str) or not isinstance(key, Iterable) or not all(
+            isinstance(k, (int, np.integer)) for k in key):
+        entropy = [ord(c) for c in str(key)]
+    else:
+        entropy = [int(k) for k in key]
+    return np.random.default_rng(np.random.SeedSequence(entropy))
 
 
 def random_sphere_points(key, n: int) -> np.ndarray:

@@ -19,7 +19,8 @@ A CONFIG names a task and a grid of parameters and seeds::
 The tasks are the Cartesian product of the grid lists (in the order written, the last one
 varying fastest) times the replicates.  Parameters not given take the task's defaults.
 Malformed files, unknown tasks or parameters, values of the wrong kind and empty grids are
-one-line :class:`ReproInputError`s.
+one-line :class:`ReproInputError`s.  A sweep of more than :data:`MAX_TASKS` tasks is refused
+(from its size, before any task is listed) unless asked for (``repro sweep --yes``).
 """
 
 from __future__ import annotations
@@ -36,6 +37,8 @@ from .tasks import Task, get_task
 
 SWEEP_KEYS = ("name", "task", "replicates", "seed", "module", "description")
 TOP_KEYS = ("sweep", "fixed", "grid")
+#: largest sweep run without ``--yes``: its task list and table alone take a few hundred MB
+MAX_TASKS = 100_000
 
 
 @dataclass(frozen=True)
@@ -57,6 +60,16 @@ class SweepConfig:
         n = self.replicates
         for _, values in self.grid:
             n *= len(values)
+        return n
+
+    def require_size(self, allow_large: bool = False, limit: int = MAX_TASKS) -> int:
+        """The number of tasks; above ``limit`` an error unless ``allow_large`` (computed, not expanded)."""
+        n = self.size
+        if n > limit and not allow_large:
+            shape = " x ".join(str(len(v)) for _, v in self.grid)
+            raise ReproInputError(f"{self.source or self.name}: the sweep has {n} tasks ({shape} grid x {self.replicates} "
+                                  f"replicate(s)), above the limit of {limit}; shrink the grid or replicates, "
+                                  "or pass --yes to run it anyway")
         return n
 
     def get_task(self) -> Task:
@@ -82,8 +95,12 @@ class SweepConfig:
 
 
 def _read(path: Path) -> dict[str, Any]:
+    if path.is_dir():
+        raise ReproInputError(f"sweep config {str(path)!r} is a folder; give a CONFIG file in it (.toml, or .yaml "
+                              "with PyYAML), e.g. examples/sweeps/linear-gap-laws.toml")
     if not path.is_file():
-        raise ReproInputError(f"sweep config {path} does not exist")
+        raise ReproInputError(f"sweep config {str(path)!r} does not exist; give a CONFIG file (.toml), "
+                              "e.g. examples/sweeps/linear-gap-laws.toml")
     suffix = path.suffix.lower()
     try:
         text = path.read_text(encoding="utf-8")

@@ -46,13 +46,23 @@ def box_grid(space: str, cells: int) -> WeightedGraph:
 
 
 def box_target(space: str, graph: WeightedGraph, delta: float) -> np.ndarray:
-    """Node values of the Brockett target with floor ``delta`` carried onto the box ``space``."""
+    """Node values of the Brockett target with floor ``delta`` carried onto the box ``space``.
+
+    The grid must resolve the target: some node inside the balls and some outside them.  A
+    grid whose nodes all lie in the balls (cells = 2 puts one node at each centre) sees a
+    uniform target, without its floor, so its gap, rate and ratio (1 instead of 1 + 1/delta)
+    would be those of another problem; it is refused like a grid that misses the balls.
+    """
     box = get_case(space).space
     unit = 100.0 * (graph.points - np.asarray(box.lo)) / box.lengths
     target = brockett_balls(floor=delta)
     inside = int(target.indicator(unit).sum())
     if inside == 0:
         raise ReproInputError(f"no node of the {graph.name} grid lies in the target's balls; refine the grid (cells)")
+    if inside == graph.n:
+        raise ReproInputError(f"every node of the {graph.name} grid lies in the target's balls, so the floor "
+                              f"delta = {delta:g} is not on the grid (max/min y^d = 1, not 1 + 1/delta = "
+                              f"{1 + 1 / delta:.6g}); refine the grid (cells)")
     return target.normalize_on(graph.w, unit)
 
 
@@ -80,7 +90,8 @@ def linear_gap(params: dict, seed: np.random.SeedSequence) -> dict[str, float]:
     """Spectral gap lambda_1 of A_a^b for the floored Brockett target under a feedback law (thm:stablin).
 
     Deterministic: the seed is not used.  ``rate`` is max_i (A_a^b)_ii, ``target_ratio`` is
-    max y^d / min y^d = 1 + 1/delta.
+    max y^d / min y^d over the nodes, which is 1 + 1/delta on every grid that resolves the
+    target (``box_target`` refuses the others).
     """
     op, yd = linear_operator(params)
     return {"gap": gap_of(op), "nodes": float(op.graph.n), "rate": op.rate,

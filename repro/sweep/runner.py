@@ -43,7 +43,7 @@ from typing import Any, Iterator
 import numpy as np
 
 from .. import __version__
-from ..errors import ReproInputError, require_count
+from ..errors import ReproInputError, require_count, require_reachable_scheduler, require_scheduler_address
 from ..io import write_text_atomic
 from .cache import TaskCache
 from .config import SweepConfig
@@ -70,10 +70,13 @@ class RunOptions:
     progress: bool | None = None  # None: when stderr is a terminal
     table_format: str = "auto"  # "auto" (Parquet if pyarrow is installed), "parquet" or "csv"
     progress_file: Any = None  # stream of the progress bar (default sys.stderr)
+    allow_large: bool = False  # run a sweep above repro.sweep.config.MAX_TASKS tasks (--yes)
 
     def __post_init__(self) -> None:
         if self.serial and self.scheduler:
             raise ReproInputError("--serial and --scheduler exclude each other")
+        if self.scheduler is not None:
+            require_scheduler_address(self.scheduler)
         if self.workers is not None:
             if self.serial or self.scheduler:
                 raise ReproInputError("--workers sets the size of the local cluster; it does not apply with "
@@ -134,8 +137,13 @@ def _outputs(task, raw) -> dict[str, float]:
     return out
 
 
-def execute(payload: dict[str, Any]) -> dict[str, Any]:
-    """Run one task from its payload; returns its outputs, or the error as text (never raises)."""
+def execute(payload: dict[str, Any], single: bool = True) -> dict[str, Any]:
+    """Run one task from its payload; returns its outputs, or the error as text (never raises).
+
+    ``single`` (the default, and always on workers) runs the task with one BLAS and one numba
+    thread; ``single=False`` keeps the process's threads (results do not depend on them: every
+    random stream is keyed by the task and chunk, not by the thread).
+    """
     from .tasks import get_task
 
     host = f"{socket.gethostname()}:{os.getpid()}"
@@ -143,15 +151,25 @@ def execute(payload: dict[str, Any]) -> dict[str, Any]:
     try:
         from .threads import single_threaded
 
-        with _LOCK, single_threaded(), _global_streams(payload["entropy"]), \
+        threads = single_threaded() if single else contextlib.nullcontext()
+        with _LOCK, threads, _global_streams(payload["entropy"]), \
                 np.errstate(over="raise", invalid="raise", divide="raise", under="ignore"):
             task = get_task(payload["task"], (payload["module"],))
             raw = task.fn(dict(payload["params"]), np.random.SeedSequence(entropy=payload["entropy"]))
+            artifact = None
+            if task.artifact:
+                if not isinstance(raw, dict) or not isinstance(raw.get("artifact"), bytes):
+                    raise TypeError(f"task {task.name!r} declares an artifact; it must return "
+                                    "{'outputs': dict[str, float], 'artifact': bytes}")
+                raw, artifact = raw.get("outputs", {}), raw["artifact"]
             outputs = _outputs(task, raw)
     except Exception as exc:  # reported with the task's key; the other tasks go on
         return {"key": payload["key"], "error": f"{type(exc).__name__}: {exc}", "traceback": traceback.format_exc(),
                 "host": host}
-    return {"key": payload["key"], "outputs": outputs, "seconds": time.perf_counter() - t0, "host": host}
+    out = {"key": payload["key"], "outputs": outputs, "seconds": time.perf_counter() - t0, "host": host}
+    if artifact is not None:
+        out["artifact"] = artifact
+    return out
 
 
 def warm_up(modules: tuple[str, ...] = ()) -> dict[str, Any]:
@@ -215,6 +233,7 @@ def dask_client(options: RunOptions, modules: tuple[str, ...]) -> Iterator[tuple
     with _quiet_distributed():
         if options.scheduler:
             addr = options.scheduler
+            require_reachable_scheduler(addr, options.connect_timeout)
             try:
                 client = Client(addr, timeout=f"{options.connect_timeout}s", set_as_default=False)
             except (OSError, TimeoutError, ValueError, TypeError) as exc:
@@ -254,10 +273,10 @@ def dask_client(options: RunOptions, modules: tuple[str, ...]) -> Iterator[tuple
                 cluster.close()
 
 
-def _run_serial(pending: list[TaskSpec], handle) -> dict[str, Any]:
+def _run_serial(pending: list[TaskSpec], handle, single: bool = True) -> dict[str, Any]:
     for spec in pending:
-        handle(spec, execute(spec.payload()))
-    return {"backend": "serial", "workers": 1}
+        handle(spec, execute(spec.payload(), single))
+    return {"backend": "serial", "workers": 1, "threads": "one per task" if single else "the process's"}
 
 
 def _run_dask(pending: list[TaskSpec], handle, options: RunOptions, modules: tuple[str, ...]) -> dict[str, Any]:
@@ -317,18 +336,33 @@ def _describe(spec: TaskSpec) -> str:
     return ", ".join(f"{k}={v}" for k, v in spec.params) + f", replicate={spec.replicate}"
 
 
-def run_sweep(config: SweepConfig, options: RunOptions | None = None, command: str | None = None) -> SweepResult:
-    """Run (or resume) ``config``; write the table and its provenance; return what was done."""
+@dataclass
+class TaskRun:
+    """What :func:`run_tasks` did: the records of every task, and how many were computed or loaded."""
+
+    records: dict[str, dict[str, Any]]
+    computed: int
+    cached: int
+    damaged: list[str]
+    removed_temporaries: int
+    backend: dict[str, Any]
+    run_provenance: dict[str, Any]
+
+
+def run_tasks(specs: list[TaskSpec], options: RunOptions, modules: tuple[str, ...] = (), command: str | None = None,
+              desc: str = "tasks", all_threads: bool = False) -> TaskRun:
+    """Run (or resume) keyed tasks into the cache of ``options.out``: load the finished, compute the rest.
+
+    The one implementation behind ``repro sweep`` and ``repro reproduce``.  Each finished task
+    is stored as it arrives, so a run killed at any point and started again computes only the
+    unfinished ones.  ``all_threads`` keeps the process's threads for in-process (``--serial``)
+    runs; workers always run one thread per task.  A failed task raises one line after the
+    others have finished (they stay cached).
+    """
     from tqdm import tqdm
 
     from .. import provenance
 
-    options = options or RunOptions()
-    t0 = time.perf_counter()
-    fmt = _format(options)
-    specs = config.expand()
-    if not specs:
-        raise ReproInputError(f"{config.source}: the grid is empty")
     cache = TaskCache(options.out)
     removed = cache.clean_temporaries()
     records: dict[str, dict[str, Any]] = {}
@@ -342,12 +376,12 @@ def run_sweep(config: SweepConfig, options: RunOptions | None = None, command: s
         if rec is not None:
             records[s.key] = rec
     cached = len(records)
-    pending = [s for s in specs if s.key not in records]
+    pending = [s for s in dict((s.key, s) for s in specs).values() if s.key not in records]
     base = provenance.collect(command=command)
-    run_prov = {k: base[k] for k in ("revision", "versions", "platform", "created", "command")}
+    run_prov = {k: base[k] for k in ("revision", "dirty", "versions", "platform", "created", "command")}
     failures: list[str] = []
     show = options.progress if options.progress is not None else sys.stderr.isatty()
-    bar = tqdm(total=len(specs), initial=cached, desc=config.name, unit="task", disable=not show,
+    bar = tqdm(total=len(records) + len(pending), initial=cached, desc=desc, unit="task", disable=not show,
                file=options.progress_file or sys.stderr, mininterval=0.2)
 
     def handle(spec: TaskSpec, res: dict[str, Any]) -> None:
@@ -357,15 +391,14 @@ def run_sweep(config: SweepConfig, options: RunOptions | None = None, command: s
                 write_text_atomic(options.out / "errors" / f"{spec.key}.txt", res["traceback"])
         else:
             cache.store(spec, res, run_prov)
-            records[spec.key] = {"outputs": res["outputs"]}
+            records[spec.key] = cache.load(spec) or {}
         bar.update(1)
 
-    modules = (config.module,) if config.module else ()
     try:
         if not pending:
             backend = {"backend": "none (every task cached)"}
         elif options.serial:
-            backend = _run_serial(pending, handle)
+            backend = _run_serial(pending, handle, single=not all_threads)
         else:
             backend = _run_dask(pending, handle, options, modules)
     finally:
@@ -373,21 +406,45 @@ def run_sweep(config: SweepConfig, options: RunOptions | None = None, command: s
     if failures:
         raise ReproInputError(f"{len(failures)} of {len(pending)} task(s) failed (tracebacks in {options.out / 'errors'}; "
                               f"the {len(pending) - len(failures)} others are cached; rerun to retry); first: {failures[0]}")
-    frame = _table(config, specs, records)
+    return TaskRun(records, len(pending), cached, damaged, len(removed), backend, run_prov)
+
+
+def run_sweep(config: SweepConfig, options: RunOptions | None = None, command: str | None = None) -> SweepResult:
+    """Run (or resume) ``config``; write the table and its provenance; return what was done.
+
+    The table's provenance names every task record it was made from (``tasks/<key>.json``) with
+    its SHA-256, so ``repro verify`` can check the table against the records transitively.
+    """
+    from .. import provenance
+
+    options = options or RunOptions()
+    t0 = time.perf_counter()
+    fmt = _format(options)
+    config.require_size(allow_large=options.allow_large)
+    specs = config.expand()
+    if not specs:
+        raise ReproInputError(f"{config.source}: the grid is empty")
+    modules = (config.module,) if config.module else ()
+    run = run_tasks(specs, options, modules, command, desc=config.name)
+    frame = _table(config, specs, run.records)
     task = config.get_task()
+    cache = TaskCache(options.out)
+    sweep_config = {**config.to_json(), "task_version": task.version, "task_module": task.module,
+                    "tasks": {s.key: s.canonical() for s in specs}}
     record = provenance.collect(
         seeds={"scheme": "numpy SeedSequence(entropy=int(sha256(canonical task config), 16)); see repro.sweep.keys",
                "root_seed": config.seed, "replicates": config.replicates,
                "entropy": {s.key: f"{s.entropy:064x}" for s in specs}},
-        config={**config.to_json(), "task_version": task.version, "task_module": task.module,
-                "tasks": {s.key: s.canonical() for s in specs}},
-        command=command,
-        extra={"sweep": {**backend, "tasks": len(specs), "computed": len(pending), "from_cache": cached,
+        config=sweep_config, command=command, mode="sweep",
+        extra={"sweep": {**run.backend, "tasks": len(specs), "computed": run.computed, "from_cache": run.cached,
                          "threads_per_task": {"blas": 1, "numba": 1}, "format": fmt}},
     )
+    inputs = [provenance.input_entry(cache.path(s.key), options.out, {"mode": "sweep", "config_key": s.key})
+              for s in specs]
     path = options.out / f"{config.name}.{fmt}"
     if fmt == "parquet":
-        provenance.write_parquet(path, frame, record=record)
+        provenance.write_parquet(path, frame, record=record, inputs=inputs)
     else:
-        provenance.write_csv(path, frame, float_format=None, record=record)
-    return SweepResult(path, frame, len(pending), cached, damaged, len(removed), time.perf_counter() - t0, backend)
+        provenance.write_csv(path, frame, float_format=None, record=record, inputs=inputs)
+    return SweepResult(path, frame, run.computed, run.cached, run.damaged, run.removed_temporaries,
+                       time.perf_counter() - t0, run.backend)

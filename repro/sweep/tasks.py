@@ -116,6 +116,8 @@ class Task:
     version: str = "1"
     description: str = ""
     module: str = field(default="")
+    #: the task also returns arrays: ``{"outputs": {...}, "artifact": NPZ bytes}`` (kept in the cache)
+    artifact: bool = False
 
     def resolve(self, given: Mapping[str, Any], where: str = "") -> dict[str, Any]:
         """Every declared parameter: ``given`` values validated, the rest from the defaults."""
@@ -138,11 +140,13 @@ TASKS: dict[str, Task] = {}
 
 
 def task(name: str, *, params: Mapping[str, Param | Any], outputs: tuple[str, ...] | None = None,
-         version: str = "1", description: str | None = None):
+         version: str = "1", description: str | None = None, artifact: bool = False):
     """Register ``fn(params, seed) -> dict[str, float]`` as the sweepable task ``name``.
 
     ``params`` maps each parameter to a :class:`Param`, or to a plain default value (its kind
     is then the value's type).  ``outputs`` (optional) are the names every call returns.
+    ``artifact=True``: the function returns ``{"outputs": dict[str, float], "artifact": bytes}``
+    and the cache keeps the bytes beside the record (``tasks/<key>.npz``).
     """
 
     def deco(fn: Callable[[dict[str, Any], Any], Mapping[str, float]]):
@@ -156,7 +160,7 @@ def task(name: str, *, params: Mapping[str, Param | Any], outputs: tuple[str, ..
             raise ValueError(f"task {name!r}: outputs {clash} clash with the table's parameter columns")
         doc = description if description is not None else (fn.__doc__ or "").strip().split("\n\n")[0]
         TASKS[name] = Task(name, fn, declared, tuple(outputs) if outputs is not None else None, str(version),
-                           " ".join(doc.split()), fn.__module__)
+                           " ".join(doc.split()), fn.__module__, artifact)
         return fn
 
     return deco

@@ -1,7 +1,11 @@
 """Seed ensembles, the numbers of Section V, and the parameter studies the paper states but
 does not show (k and eps for the Brockett example with interaction).
 
-Everything here runs examples and returns tidy pandas tables; figures read the tables.
+Every function takes the :class:`~repro.section5.mode.Mode` and a *run source*
+``runs(cfg, seed) -> ExampleResult`` (in ``repro reproduce``, the keyed task cache; by
+default, runs made once per process), and returns tidy pandas tables; figures read the tables.
+:func:`plan` lists every (configuration, seed) the numbers and studies read, from the same
+declarations, so the runs can be computed (and cached) before the tables are assembled.
 """
 
 from __future__ import annotations
@@ -12,25 +16,30 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
-from .config import AS_STATED, ExampleConfig, config
-from .results import ExampleResult
-from .run import run_example
+from typing import Callable
 
+from ..examples.config import AS_STATED, ExampleConfig
+from ..examples.results import ExampleResult
+from ..examples.run import run_example
+from .mode import NAMES, Mode
+
+#: where runs come from: ``runs(cfg, seed) -> ExampleResult``
+RunSource = Callable[[ExampleConfig, int], ExampleResult]
 
 _RUNS: dict[tuple[str, int], ExampleResult] = {}
 
 
-def cached_run(cfg: ExampleConfig, seed: int, progress: bool = False) -> ExampleResult:
-    """Run (cfg, seed) once per process: the numbers, the figures and the studies share runs."""
+def cached_run(cfg: ExampleConfig, seed: int) -> ExampleResult:
+    """Run (cfg, seed) once per process (the default run source)."""
     key = (json.dumps(cfg.to_dict(), sort_keys=True, default=str), seed)
     if key not in _RUNS:
-        _RUNS[key] = run_example(cfg, seed, progress)
+        _RUNS[key] = run_example(cfg, seed)
     return _RUNS[key]
 
 
-def ensemble(cfg: ExampleConfig, seeds: int | None = None, progress: bool = False) -> list[ExampleResult]:
-    """Seeds 0..seeds-1 of an example (its own seed count by default)."""
-    return [cached_run(cfg, seed, progress) for seed in range(seeds or cfg.seeds)]
+def ensemble(cfg: ExampleConfig, seeds: int, runs: RunSource = cached_run) -> list[ExampleResult]:
+    """Seeds 0..seeds-1 of an example."""
+    return [runs(cfg, seed) for seed in range(seeds)]
 
 
 def summary(results: list[ExampleResult], t: float = 100.0) -> dict:
@@ -66,44 +75,55 @@ def _pm(mean: float, sd: float, digits: int = 1) -> str:
     return f"{mean:.{digits}f} +- {sd:.{digits}f}"
 
 
-def numbers(quick: bool = False, progress: bool = False) -> tuple[pd.DataFrame, dict]:
+STATED = "as stated (probability densities in the rates)"
+AGENTS = "densities in agents per unit volume, D = 20"
+
+
+def number_settings(mode: Mode) -> dict[str, tuple[ExampleConfig, int]]:
+    """The settings of the numbers table: label -> (configuration, number of seeds)."""
+    seeds = mode.number_seeds
+    base = mode.config("brockett-interacting")
+    return {
+        f"brockett-interacting: {STATED}": (base.with_(**AS_STATED["brockett-interacting"]), seeds),
+        f"brockett-interacting: {AGENTS}": (base, seeds),
+        "sphere-interacting": (mode.config("sphere-interacting"), seeds),
+        "brockett at the interacting example's N": (
+            mode.config("brockett").with_(n_agents=base.n_agents, seeds=seeds), min(seeds, 3)),
+        "brockett at the paper's N": (mode.config("brockett"), 1),
+    }
+
+
+def numbers(mode: Mode, runs: RunSource = cached_run) -> tuple[pd.DataFrame, dict]:
     """The numbers table (paper value beside ours) and the raw summaries it was built from."""
-    raw: dict = {}
     rows: list[NumberRow] = []
-    seeds = 3 if quick else 10
+    settings = number_settings(mode)
+    raw: dict = {label: summary(ensemble(cfg, n, runs)) for label, (cfg, n) in settings.items()}
+    base = settings[f"brockett-interacting: {AGENTS}"][0]
 
     # Example V.3: 40 agents moving at t = 100 s
-    base = config("brockett-interacting", quick)
-    stated = base.with_(**AS_STATED["brockett-interacting"])
-    for label, cfg in (("as stated (probability densities in the rates)", stated),
-                       ("densities in agents per unit volume, D = 20", base)):
-        s = summary(ensemble(cfg, seeds, progress))
-        raw[f"brockett-interacting: {label}"] = s
+    for label in (STATED, AGENTS):
+        s = raw[f"brockett-interacting: {label}"]
         rows.append(NumberRow("Brockett with interaction: agents moving at t = 100 s", "40",
                               _pm(s["moving_mean"] * 1000 / s["N"], s["moving_sd"] * 1000 / s["N"]),
                               label, f"per 1000 agents; N = {s['N']}, {s['runs']} seeds"))
     # Example V.4: 62 agents moving at t = 100 s (k not given)
-    sph = config("sphere-interacting", quick)
-    s = summary(ensemble(sph, seeds, progress))
-    raw["sphere-interacting"] = s
+    sph = settings["sphere-interacting"][0]
+    s = raw["sphere-interacting"]
     rows.append(NumberRow("S^2 with interaction: agents moving at t = 100 s", "62",
                           _pm(s["moving_mean"] * 1000 / s["N"], s["moving_sd"] * 1000 / s["N"]),
                           f"k = {sph.k} (not given), eps = 0.1, densities for the normalized area",
                           f"per 1000 agents; N = {s['N']}, {s['runs']} seeds"))
     # L1 at t = 100 s: with interaction smaller than without (N = 1000 in both, like for like)
-    lin = config("brockett", quick).with_(n_agents=base.n_agents, seeds=seeds)
-    s_lin = summary(ensemble(lin, min(seeds, 3), progress))
-    s_int = raw["brockett-interacting: densities in agents per unit volume, D = 20"]
-    raw["brockett at the interacting example's N"] = s_lin
+    s_lin = raw["brockett at the interacting example's N"]
+    s_int = raw[f"brockett-interacting: {AGENTS}"]
     rows.append(NumberRow("L1 at t = 100 s, with interaction (stopped agents) vs without (all agents)",
                           "smaller with interaction",
                           f"{s_int['l1_mean']:.3f} vs {s_lin['l1_mean']:.3f}",
                           f"same N = {base.n_agents}, same estimator (10^3 cells); floors "
                           f"{s_int['l1_floor']:.3f} and {s_lin['l1_floor']:.3f}",
                           "smaller" if s_int["l1_mean"] < s_lin["l1_mean"] else "not smaller"))
-    full_lin = config("brockett", quick)
-    s_full = summary(ensemble(full_lin, 1, progress))
-    raw["brockett at the paper's N"] = s_full
+    full_lin = settings["brockett at the paper's N"][0]
+    s_full = raw["brockett at the paper's N"]
     rows.append(NumberRow("L1 at t = 100 s, the paper's own comparison (N = 10,000 without vs 1,000 with)",
                           "smaller with interaction", f"{s_int['l1_mean']:.3f} vs {s_full['l1_mean']:.3f}",
                           f"floors {s_int['l1_floor']:.3f} (N = {base.n_agents}) and {s_full['l1_floor']:.3f} "
@@ -112,14 +132,17 @@ def numbers(quick: bool = False, progress: bool = False) -> tuple[pd.DataFrame, 
     return pd.DataFrame([r.__dict__ for r in rows]), raw
 
 
-def study(parameter: str, values, quick: bool = False, seeds: int | None = None, progress: bool = False,
-          **fixed) -> pd.DataFrame:
+def study_settings(mode: Mode, parameter: str, values, **fixed) -> list[tuple[float, ExampleConfig, int]]:
+    """(value, configuration, number of seeds) of a study of one parameter of Example V.3."""
+    base = mode.config("brockett-interacting").with_(**fixed)
+    return [(v, base.with_(**{parameter: v}), mode.study_seeds) for v in values]
+
+
+def study(mode: Mode, parameter: str, values, runs: RunSource = cached_run, **fixed) -> pd.DataFrame:
     """Sweep one parameter of the Brockett example with interaction; one row per (value, seed)."""
-    base = config("brockett-interacting", quick).with_(**fixed)
     rows = []
-    for v in values:
-        cfg = base.with_(**{parameter: v})
-        for r in ensemble(cfg, seeds or (2 if quick else 3), progress):
+    for v, cfg, seeds in study_settings(mode, parameter, values, **fixed):
+        for r in ensemble(cfg, seeds, runs):
             N = cfg.n_agents
             stopped0 = ~r.moving_at[-1]
             hit = np.flatnonzero(r.moving <= 0.1 * N)
@@ -134,16 +157,44 @@ def study(parameter: str, values, quick: bool = False, seeds: int | None = None,
     return pd.DataFrame(rows)
 
 
-def k_study(quick: bool = False, progress: bool = False) -> pd.DataFrame:
+#: the values of the studies (the paper names k = 10, 500, 50000 and eps = 0.1, 5, 20)
+K_VALUES = (10.0, 500.0, 50000.0)
+EPS_VALUES = (0.1, 5.0, 20.0)
+#: the eps study's two kernel estimates: the theory's (stopped agents, no self term) and eq. (kern) read literally
+EPS_ESTIMATES = {"stopped agents (K_i(y) = F_i(y_2))": {},
+                 "all agents, self included (eq. kern)": {"density_from": "all", "self_count": True}}
+
+
+def k_study(mode: Mode, runs: RunSource = cached_run) -> pd.DataFrame:
     """k in {10, 500, 50000}: slow transitions for small k, premature stops for large k."""
-    return study("k", [10.0, 500.0, 50000.0], quick, progress=progress)
+    return study(mode, "k", K_VALUES, runs)
 
 
-def eps_study(quick: bool = False, progress: bool = False) -> pd.DataFrame:
+def eps_study(mode: Mode, runs: RunSource = cached_run) -> pd.DataFrame:
     """eps in {0.1, 5, 20}, with the theory's estimate (stopped agents, no self term) and the text's
     literal sum over all agents including each agent's own kernel term."""
-    a = study("eps", [0.1, 5.0, 20.0], quick, progress=progress)
-    a["estimate"] = "stopped agents (K_i(y) = F_i(y_2))"
-    b = study("eps", [0.1, 5.0, 20.0], quick, progress=progress, density_from="all", self_count=True)
-    b["estimate"] = "all agents, self included (eq. kern)"
-    return pd.concat([a, b], ignore_index=True)
+    parts = []
+    for label, fixed in EPS_ESTIMATES.items():
+        part = study(mode, "eps", EPS_VALUES, runs, **fixed)
+        part["estimate"] = label
+        parts.append(part)
+    return pd.concat(parts, ignore_index=True)
+
+
+def plan(mode: Mode) -> list[tuple[ExampleConfig, int]]:
+    """Every (configuration, seed) the figures, the numbers and the studies read, without repeats."""
+    wanted: list[tuple[ExampleConfig, int]] = []
+    for name in NAMES:
+        wanted += [(mode.config(name), s) for s in range(mode.figure_seeds(name))]
+    wanted += [(cfg, s) for cfg, n in number_settings(mode).values() for s in range(n)]
+    studies = study_settings(mode, "k", K_VALUES)
+    for fixed in EPS_ESTIMATES.values():
+        studies += study_settings(mode, "eps", EPS_VALUES, **fixed)
+    wanted += [(cfg, s) for _, cfg, n in studies for s in range(n)]
+    seen, out = set(), []
+    for cfg, s in wanted:
+        k = (json.dumps(cfg.to_dict(), sort_keys=True, default=str), s)
+        if k not in seen:
+            seen.add(k)
+            out.append((cfg, s))
+    return out

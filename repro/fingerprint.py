@@ -1,0 +1,82 @@
+"""Code fingerprints: the hash of the package's modules that a computation can reach.
+
+A cached result is reused only while the code that made it is unchanged.  Hashing the whole
+package would redo every run after any edit (a figure's colour, a docstring of the book); so a
+fingerprint covers the *import closure* of the module that does the work: every module of
+``repro`` it imports, at module level or inside a function, transitively, read from the
+sources (:mod:`ast`), not from what happens to be imported in this process.
+"""
+
+from __future__ import annotations
+
+import ast
+import hashlib
+from functools import lru_cache
+from importlib import resources
+from pathlib import Path
+
+PACKAGE = "repro"
+
+
+@lru_cache(maxsize=1)
+def _sources() -> dict[str, Path]:
+    """Every module of the package: dotted name -> file."""
+    root = Path(str(resources.files(PACKAGE)))
+    out = {}
+    for p in sorted(root.rglob("*.py")):
+        parts = list(p.relative_to(root).with_suffix("").parts)
+        if parts[-1] == "__init__":
+            parts = parts[:-1]
+        out[".".join([PACKAGE, *parts])] = p
+    return out
+
+
+def _imports(name: str, path: Path) -> set[str]:
+    """Modules of the package that ``name`` imports anywhere in its source (absolute or relative)."""
+    mods = _sources()
+    is_pkg = path.name == "__init__.py"
+    here = name.split(".") if is_pkg else name.split(".")[:-1]
+    found: set[str] = set()
+    for node in ast.walk(ast.parse(path.read_bytes())):
+        if isinstance(node, ast.Import):
+            targets = [a.name for a in node.names]
+        elif isinstance(node, ast.ImportFrom):
+            base = here[: len(here) - node.level + 1] if node.level else []
+            mod = ".".join(base + ([node.module] if node.module else [])) if node.level else (node.module or "")
+            targets = [mod] + [f"{mod}.{a.name}" for a in node.names]
+        else:
+            continue
+        for t in targets:
+            parts = t.split(".")
+            for i in range(len(parts), 0, -1):  # the module itself and its parent packages
+                cand = ".".join(parts[:i])
+                if cand in mods:
+                    found.add(cand)
+    found.discard(name)
+    return found
+
+
+@lru_cache(maxsize=None)
+def closure(module: str) -> tuple[str, ...]:
+    """``module`` and every package module it can import, sorted."""
+    mods = _sources()
+    if module not in mods:
+        raise KeyError(f"{module} is not a module of {PACKAGE}")
+    seen, todo = {module}, [module]
+    while todo:
+        m = todo.pop()
+        for dep in _imports(m, mods[m]):
+            if dep not in seen:
+                seen.add(dep)
+                todo.append(dep)
+    return tuple(sorted(seen))
+
+
+@lru_cache(maxsize=None)
+def fingerprint(*modules: str) -> str:
+    """SHA-256 (16 hex digits) of the sources of the import closure of ``modules``."""
+    mods = _sources()
+    h = hashlib.sha256()
+    for m in sorted({x for mod in modules for x in closure(mod)}):
+        h.update(m.encode() + b"\0" + mods[m].read_bytes() + b"\0")
+    return h.hexdigest()[:16]

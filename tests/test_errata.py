@@ -1,0 +1,55 @@
+"""Corrected figures of the errata, the audit and the docstrings, each computed here."""
+
+from __future__ import annotations
+
+import re
+
+import numpy as np
+import pytest
+from scipy.sparse.csgraph import connected_components
+
+from repro.errata import load_all as load_errata
+from repro.grid.builders import heisenberg_lattice
+from repro.spaces import get_space
+from repro.targets import brockett_balls
+
+
+def test_brockett_ball_mass_is_c_times_one_plus_floor_times_the_ball_volume():
+    """E-brockett-constants: in the balls the target is c (1 + floor), so they carry c (1 + floor) |balls|."""
+    t = brockett_balls(0.001)
+    centres = np.asarray(t.centers, float)
+    inside = float(t(centres[:1])[0])  # the target's value in a ball
+    mass = inside * len(centres) * 4.0 / 3.0 * np.pi * t.radius**3
+    e = load_errata()["E-brockett-constants"]
+    ev = e.evidence()
+    assert ev["mass in the balls with floor, c (1 + floor) |balls|"] == pytest.approx(mass, rel=1e-12)
+    assert f"{mass:.5f}" in e.finding and "%" not in e.finding
+
+
+@pytest.mark.parametrize("r", [8, 12, 16])
+def test_two_edge_lattice_components_are_those_of_the_docstring(r):
+    """heisenberg_lattice(edges="two"): connected with boundary="clamp"; with "drop" two parity classes
+    of equal size plus 1/h small pieces, the counts its docstring states."""
+    box = get_space("heisenberg")
+    clamp = heisenberg_lattice(box, 1 / r, edges="two", boundary="clamp")
+    assert connected_components(clamp.C, directed=False)[0] == 1
+    drop = heisenberg_lattice(box, 1 / r, edges="two", boundary="drop")
+    n, labels = connected_components(drop.C, directed=False)
+    sizes = np.sort(np.bincount(labels))[::-1]
+    assert sizes[0] == sizes[1] and sizes[:2].sum() > 0.9 * drop.n
+    assert n == 2 + r
+    doc = " ".join(heisenberg_lattice.__doc__.split())
+    stated = re.search(r"\((\d+), (\d+), (\d+) components at h = 1/8, 1/12, 1/16\)", doc)
+    assert stated and int(stated.group((8, 12, 16).index(r) + 1)) == n
+
+
+def test_sphere_audit_states_the_sign_of_asmp2():
+    """The sphere-interacting audit entry reads A = sum X_i^* X_i (E-asmp2-sign): A_1^1 >= 0 on the S^2 grid."""
+    from repro.audit import entries
+
+    (entry,) = [e for e in entries("sphere-interacting") if e.hypothesis.startswith("asmp2(2)")]
+    assert "-A" not in entry.hypothesis.split("(the paper")[0] and "A = sum X_i^* X_i" in entry.hypothesis
+    ev = entry.evidence()
+    assert ev["sign of A = sum X_i^* X_i"] == 1
+    assert ev["min <u, A u> / <u, u> over 20 random u on the S^2 grid (n = 8)"] > 0
+    assert load_errata()["E-asmp2-sign"].evidence()["largest eigenvalue of A_1^1 (= sum X_i^* X_i >= 0)"] > 0

@@ -1,0 +1,247 @@
+"""Integrity of every output: atomic writes, content-hashed provenance, ``repro verify``, and a
+``repro reproduce`` that resumes after ``kill -9`` with bit-identical outputs.
+
+The reproduction tests use the smoke mode (``--agents 10 --seeds 1``: every example, figure and
+table of the pipeline, with N = 10 and one seed), which takes well under a minute.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pandas as pd
+import pytest
+
+from repro import provenance
+from repro.errors import ReproInputError
+from repro.io import TMP_SUFFIX, clean_temporaries, write_atomic
+from repro.section5 import Mode
+from repro.section5.reproduce import read_manifest, refresh_from_results, refresh_reference_data, reproduce
+from repro.verify import verify_paths
+
+REPO = Path(__file__).resolve().parents[1]
+DATA = REPO / "data"
+SMOKE = ["--agents", "10", "--seeds", "1"]
+
+
+def cli(*args: str, cwd: Path | None = None, **kw) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "repro.cli", *args], cwd=cwd or REPO, capture_output=True, text=True,
+                          **kw)
+
+
+def outputs(folder: Path) -> dict[str, str]:
+    """SHA-256 of every output file of a reproduction (not sidecars, timings or the task cache)."""
+    return {p.relative_to(folder).as_posix(): hashlib.sha256(p.read_bytes()).hexdigest()
+            for p in sorted(folder.rglob("*")) if p.is_file() and not provenance.is_sidecar(p)
+            and p.name != "timings.json" and "tasks" not in p.relative_to(folder).parts}
+
+
+@pytest.fixture(scope="session")
+def smoke(tmp_path_factory) -> Path:
+    """An uninterrupted smoke reproduction (in-process)."""
+    out = tmp_path_factory.mktemp("smoke") / "D"
+    reproduce(out, Mode(agents=10, seeds=1))
+    return out
+
+
+# --- atomic writes -----------------------------------------------------------------------------------
+
+def test_a_failing_write_leaves_the_old_file_intact_and_no_temporary(tmp_path):
+    target = tmp_path / "t.csv"
+    target.write_text("old contents\n")
+    seen_during_write = []
+
+    def half_then_fail(p: Path) -> None:
+        p.write_text("new contents, half writ")
+        seen_during_write.append(target.read_text())  # a reader during the write sees the old file
+        raise RuntimeError("disk full")
+
+    with pytest.raises(RuntimeError, match="disk full"):
+        write_atomic(target, half_then_fail)
+    assert seen_during_write == ["old contents\n"]
+    assert target.read_text() == "old contents\n"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["t.csv"]
+
+
+def test_a_kill_during_a_table_write_leaves_the_old_pair_and_a_temporary_that_is_cleaned(tmp_path):
+    table = tmp_path / "t.csv"
+    provenance.write_csv(table, pd.DataFrame({"x": [1.0, 2.0]}))
+    before = table.read_bytes()
+    script = f"""
+import sys, time
+from pathlib import Path
+from repro import provenance
+def slow(p):
+    with open(p, "w") as fh:
+        fh.write("x\\n" + "3.0\\n" * 1000)
+        fh.flush()
+        print("writing", flush=True)
+        time.sleep(60)
+provenance.write_file(Path({str(table)!r}), slow, provenance.collect())
+"""
+    proc = subprocess.Popen([sys.executable, "-c", script], stdout=subprocess.PIPE, text=True, cwd=REPO)
+    assert proc.stdout.readline().strip() == "writing"  # killed in the middle of the write
+    proc.send_signal(signal.SIGKILL)
+    proc.wait(timeout=30)
+    temps = list(tmp_path.glob(f".*{TMP_SUFFIX}"))
+    assert len(temps) == 1 and temps[0].stat().st_size > 0
+    assert table.read_bytes() == before and provenance.verify(table)  # the old pair, consistent
+    assert clean_temporaries(tmp_path) == []  # a write younger than a minute may be another run's
+    os.utime(temps[0], (time.time() - 120, time.time() - 120))
+    assert clean_temporaries(tmp_path) == temps and not temps[0].exists()
+
+
+def test_a_kill_between_the_file_and_its_sidecar_is_detected(tmp_path, monkeypatch):
+    table = tmp_path / "t.csv"
+    provenance.write_csv(table, pd.DataFrame({"x": [1.0]}))
+
+    def killed(*a, **k):
+        raise KeyboardInterrupt  # the process dies after the file's rename, before the sidecar's
+
+    monkeypatch.setattr(provenance, "write", killed)
+    with pytest.raises(KeyboardInterrupt):
+        provenance.write_csv(table, pd.DataFrame({"x": [2.0, 3.0]}))
+    monkeypatch.undo()
+    with pytest.raises(provenance.IntegrityError, match="t.csv"):
+        provenance.verify(table)
+    assert not verify_paths([tmp_path]).ok
+
+
+# --- provenance records ------------------------------------------------------------------------------
+
+def test_every_sidecar_records_hash_size_mode_key_and_inputs(tmp_path):
+    src = provenance.write_csv(tmp_path / "a.csv", pd.DataFrame({"x": [1.0]}), config={"mode": "quick", "n": 1})
+    out = provenance.write_csv(tmp_path / "sub" / "b.csv", pd.DataFrame({"y": [2.0]}), config={"mode": "quick"},
+                               inputs=provenance.inputs_of([src], tmp_path / "sub"))
+    rec = provenance.read(out)
+    assert rec["file"] == {"name": "b.csv", "sha256": hashlib.sha256(out.read_bytes()).hexdigest(),
+                           "size": out.stat().st_size}
+    assert rec["mode"] == "quick" and len(rec["config_key"]) == 20 and isinstance(rec["dirty"], (bool, type(None)))
+    assert rec["inputs"] == [{"path": "../a.csv", "sha256": provenance.read(src)["file"]["sha256"], "mode": "quick",
+                              "config_key": provenance.read(src)["config_key"]}]
+    assert verify_paths([tmp_path]).ok
+    src.write_text("x\n9.0\n")  # an input edited after the fact: both it and its output are named
+    problems = verify_paths([out]).problems
+    assert any("a.csv" in p and "SHA-256" in p for p in problems), problems
+
+
+def test_repro_provenance_shows_the_sha256(tmp_path):
+    table = provenance.write_csv(tmp_path / "t.csv", pd.DataFrame({"x": [1.0]}))
+    r = cli("provenance", str(table))
+    assert r.returncode == 0 and provenance.read(table)["file"]["sha256"] in r.stdout
+
+
+# --- the reference data ------------------------------------------------------------------------------
+
+def test_repro_verify_passes_on_the_reference_data():
+    r = cli("verify", "data")
+    assert r.returncode == 0, r.stdout + r.stderr
+    assert r.stdout.strip().splitlines()[-1].startswith(f"{len(list(DATA.glob('*.csv')))} files verified, 0 problems")
+
+
+def test_no_reference_table_was_made_from_a_modified_tree():
+    for side in sorted(DATA.glob("*.provenance.json")):
+        rec = json.loads(side.read_text())
+        assert rec["dirty"] is False and not rec["revision"].endswith("-dirty"), side.name
+
+
+@pytest.mark.parametrize("damage", ["truncate", "delete-a-seed", "edit-sidecar"])
+def test_repro_verify_fails_on_a_damaged_copy_of_the_data(tmp_path, damage):
+    copy = tmp_path / "data"
+    shutil.copytree(DATA, copy)
+    table = copy / "section5_curves_quick.csv"
+    if damage == "truncate":
+        text = table.read_bytes()
+        table.write_bytes(text[: int(0.9 * len(text))])
+    elif damage == "delete-a-seed":
+        frame = pd.read_csv(table)
+        frame[frame.seed != frame.seed.max()].to_csv(table, index=False)
+    else:
+        side = provenance.sidecar(table)
+        rec = json.loads(side.read_text())
+        rec["file"]["size"] += 1
+        side.write_text(json.dumps(rec))
+    r = cli("verify", str(copy))
+    assert r.returncode == 1
+    assert "section5_curves_quick.csv" in r.stdout and "Traceback" not in r.stderr
+
+
+# --- repro reproduce: verify, copy, stale manifests, resume -----------------------------------------------
+
+def test_verify_passes_on_a_reproduction_and_names_any_changed_byte(smoke, tmp_path):
+    assert verify_paths([smoke]).ok, verify_paths([smoke]).problems
+    manifest = json.loads((smoke / "manifest.json").read_text())
+    for rel in (manifest["results"]["so3"][0], manifest["figures"]["BI1"][0], manifest["tables"]["numbers"]):
+        copy = tmp_path / rel.replace("/", "_")
+        shutil.copytree(smoke, copy)
+        f = copy / rel
+        data = bytearray(f.read_bytes())
+        data[len(data) // 2] ^= 1
+        f.write_bytes(bytes(data))
+        report = verify_paths([copy])
+        assert not report.ok and any(str(f) in p for p in report.problems), report.problems
+
+
+def test_a_copied_results_folder_is_self_contained(smoke, tmp_path):
+    first, second = tmp_path / "A", tmp_path / "B"
+    shutil.copytree(smoke, first)
+    shutil.copytree(first, second)
+    shutil.rmtree(first)  # nothing of B may point into A
+    manifest = read_manifest(second)
+    assert all(not Path(p).is_absolute() for ps in manifest["results"].values() for p in ps)
+    assert verify_paths([second]).ok
+    written = refresh_reference_data(second, manifest, tmp_path / "data")
+    assert sorted(Path(p).name for p in written.values()) == sorted(
+        f"section5_{k}_{Mode.from_name(manifest['mode']).slug}.csv" for k in ("numbers", "curves", "k_study", "eps_study"))
+    report = verify_paths([tmp_path / "data"])
+    assert report.ok and report.external > 0
+    shutil.rmtree(second / "results")
+    with pytest.raises(provenance.IntegrityError, match="results"):
+        refresh_reference_data(second, manifest, tmp_path / "data")
+    r = cli("verify", str(second))
+    assert r.returncode == 1 and "results/brockett/seed0.npz is missing" in r.stdout
+
+
+def test_refresh_refuses_smoke_results_and_a_stale_manifest(smoke, tmp_path):
+    with pytest.raises(ReproInputError, match="replaces N"):
+        refresh_from_results(smoke, data_dir=tmp_path / "data", allow_dirty=True)
+    # a quick-mode folder whose results were overwritten by another run: the manifest's hashes catch it
+    copy = tmp_path / "D"
+    shutil.copytree(smoke, copy)
+    mf = json.loads((copy / "manifest.json").read_text())
+    mf["mode"] = "quick"
+    (copy / "manifest.json").write_text(json.dumps(mf))
+    with pytest.raises(provenance.IntegrityError, match="manifest.json"):
+        refresh_from_results(copy, data_dir=tmp_path / "data", allow_dirty=True)
+    (copy / "manifest.json").write_text('{"mode": "qu')  # truncated
+    r = cli("reproduce", "--from-results", str(copy))
+    assert r.returncode == 2 and "manifest.json" in r.stderr and "Traceback" not in r.stderr
+
+
+def test_reproduce_killed_and_resumed_recomputes_only_unfinished_tasks(smoke, tmp_path):
+    out = tmp_path / "D"
+    proc = subprocess.Popen([sys.executable, "-m", "repro.cli", "reproduce", *SMOKE, "--out", str(out)], cwd=REPO,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    tasks = out / "tasks"
+    deadline = time.time() + 240
+    while time.time() < deadline and len(list(tasks.glob("*.json"))) < 3 and proc.poll() is None:
+        time.sleep(0.05)
+    proc.send_signal(signal.SIGKILL)
+    proc.wait(timeout=30)
+    finished = {p.name: p.stat().st_mtime_ns for p in tasks.glob("*.json")}
+    assert len(finished) >= 3
+    r = cli("reproduce", *SMOKE, "--out", str(out))
+    assert r.returncode == 0, r.stderr
+    total = json.loads((out / "timings.json").read_text())["tasks"]
+    assert total["from_cache"] == len(finished) and total["computed"] == total["total"] - len(finished)
+    assert {n: (tasks / n).stat().st_mtime_ns for n in finished} == finished  # not rewritten
+    assert outputs(out) == outputs(smoke)  # bit for bit the uninterrupted run's
+    assert verify_paths([out]).ok
