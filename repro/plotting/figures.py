@@ -543,11 +543,13 @@ def _numeric(frame, col: str, figure: str) -> np.ndarray:
 
 
 def parameter_study(frame, x: str, y: str, hue: str | None = None, logx: bool = False, *,
-                    logy: bool = False) -> Figure:
+                    logy: bool = False, xlabel: str | None = None, ylabel: str | None = None,
+                    mark: float | None = None, mark_label: str = "the paper's value") -> Figure:
     """Mean of ``y`` with +-1 sd error bars (over the rows, normally seeds) at each value of ``x``,
     one line per value of ``hue``; for the k and epsilon sweeps.  Rows whose ``y`` is not finite
     (e.g. a time to converge of a run that never converged) are left out of the means and counted
-    in a note on the axes."""
+    in a note on the axes.  ``xlabel``/``ylabel`` name the axes in words (default: the column
+    names); ``mark`` draws a dashed vertical line at the paper's value of ``x``."""
     cols = [x, y] + ([hue] if hue is not None else [])
     frame = _require_frame(frame, "parameter_study", cols)
     xs = _numeric(frame, x, "parameter_study")
@@ -587,17 +589,19 @@ def parameter_study(frame, x: str, y: str, hue: str | None = None, logx: bool = 
         if logy:
             ax.set_yscale("log")
             _plain_log_ticks(ax, "y")
-        ax.set_xlabel(x)
-        ax.set_ylabel(y)
+        if mark is not None:
+            ax.axvline(mark, color="0.4", linestyle="--", linewidth=0.9, label=f"{mark_label} ({mark:g})")
+        ax.set_xlabel(xlabel or x)
+        ax.set_ylabel(ylabel or y)
         per = frame.groupby([x] + ([hue] if hue else [])).size()
-        ax.set_title(f"{y} against {x}: mean $\\pm$ 1 sd over {per.min()}" +
-                     (f"-{per.max()}" if per.max() != per.min() else "") + " runs per point")
+        runs = f"{per.min()}" + (f"-{per.max()}" if per.max() != per.min() else "")
+        ax.set_title(f"mean $\\pm$ 1 sd over {runs} run{'' if per.max() == 1 else 's'} per point")
         bad = int((~finite).sum())
         if bad:
             ax.text(0.02, 0.02, f"{bad} of {len(ys)} runs with no finite {y} (left out)", transform=ax.transAxes,
                     fontsize=7, va="bottom")
-        if hue is not None:
-            ax.legend(frameon=False)
+        if hue is not None or mark is not None:
+            ax.legend(frameon=False, fontsize=7)
         fig.tight_layout()
         return fig
 

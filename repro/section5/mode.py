@@ -71,8 +71,8 @@ class Mode:
 
     @property
     def study_seeds(self) -> int:
-        """Seeds of each value of a parameter study."""
-        return self.seeds or (3 if self.full else 2)
+        """Seeds of each value of a parameter study (quick: one, over six values of each parameter)."""
+        return self.seeds or (3 if self.full else 1)
 
     def to_dict(self) -> dict:
         return {"mode": self.name, "full": self.full, "agents": self.agents, "seeds": self.seeds}

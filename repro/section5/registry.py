@@ -52,24 +52,47 @@ FIGURES: tuple[Figure, ...] = (
 
 @dataclass(frozen=True)
 class StudyFigure:
-    """A figure of a parameter study, drawn from its table."""
+    """A figure of a parameter study, drawn from its table, with axes named in words."""
 
     label: str
     table: str
     x: str
     y: str
+    xlabel: str
+    ylabel: str
+    paper_value: float  #: the paper's value of the parameter, marked on the axes
     page: str = "studies"
     hue: str | None = None
     logx: bool = False
 
+    def render(self, frame) -> Any:
+        from ..plotting import figures
+
+        return figures.parameter_study(frame, self.x, self.y, hue=self.hue, logx=self.logx, xlabel=self.xlabel,
+                                       ylabel=self.ylabel, mark=self.paper_value)
+
+
+K_AXIS = "reaction gain k (1/s)"
+EPS_AXIS = "kernel width ε of the density estimate"
+L1_AXIS = "L1 distance of the motionless agents to y^d at t = 100 s"
+MOVING_AXIS = "fraction of agents still moving at t = 100 s"
 
 STUDY_FIGURES: tuple[StudyFigure, ...] = (
-    StudyFigure("k-study", "k_study", "k", "l1_at_100", logx=True),
-    StudyFigure("eps-study", "eps_study", "eps", "moving_fraction_at_100", hue="estimate"),
+    StudyFigure("k-l1", "k_study", "k", "l1_at_100", K_AXIS, L1_AXIS, 500.0, logx=True),
+    StudyFigure("k-moving", "k_study", "k", "moving_fraction_at_100", K_AXIS, MOVING_AXIS, 500.0, logx=True),
+    StudyFigure("eps-moving", "eps_study", "eps", "moving_fraction_at_100", EPS_AXIS, MOVING_AXIS, 5.0,
+                hue="estimate", logx=True),
+    StudyFigure("eps-l1", "eps_study", "eps", "l1_at_100", EPS_AXIS, L1_AXIS, 5.0, hue="estimate", logx=True),
 )
 
 #: the tables of ``repro reproduce`` (``tables/<name>.csv``), in the order they are written
 TABLES = ("numbers", "parameters", "audit", "errata", "k_study", "eps_study", "reachability")
+
+
+def study_figure(label: str) -> StudyFigure:
+    table = {f.label: f for f in STUDY_FIGURES}
+    require_choice("study figure", label, table)
+    return table[label]
 
 
 def by_label() -> dict[str, Figure]:

@@ -226,14 +226,12 @@ def reproduce(out: str | Path, mode: Mode | None = None, *, refresh_data: bool =
         table_paths[name] = _put(target, _table_bytes(tables[name]), rec, inputs)
         manifest["tables"][name] = _rel(table_paths[name], out)
     for sf in STUDY_FIGURES:
-        from ..plotting import figures as F
-
         target = out / "figures" / sf.label
         inputs = provenance.inputs_of([table_paths[sf.table]], target.parent)
         rec = provenance.collect(config={"figure": sf.label, "table": sf.table, "mode": mode.name},
                                  key=_key(figure_code(), "figure", sf.label, inputs), command=command)
         frame = tables[sf.table]
-        drawn = _draw(target, lambda: F.parameter_study(frame, sf.x, sf.y, hue=sf.hue, logx=sf.logx), rec, inputs)
+        drawn = _draw(target, lambda: sf.render(frame), rec, inputs)
         manifest["figures"][sf.label] = [_rel(p, out) for p in drawn]
     manifest["raw_numbers"] = raw
     write_manifest(out, manifest, mode, command)

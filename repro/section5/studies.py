@@ -157,21 +157,22 @@ def study(mode: Mode, parameter: str, values, runs: RunSource = cached_run, **fi
     return pd.DataFrame(rows)
 
 
-#: the values of the studies (the paper names k = 10, 500, 50000 and eps = 0.1, 5, 20)
-K_VALUES = (10.0, 500.0, 50000.0)
-EPS_VALUES = (0.1, 5.0, 20.0)
+#: the values of the studies: the paper names k = 10, 500 (its value), 50000 and eps = 0.1, 5 (its
+#: value), 20; the others fill the decades between them
+K_VALUES = (10.0, 50.0, 500.0, 2000.0, 10000.0, 50000.0)
+EPS_VALUES = (0.1, 0.5, 1.0, 2.0, 5.0, 20.0)
 #: the eps study's two kernel estimates: the theory's (stopped agents, no self term) and eq. (kern) read literally
 EPS_ESTIMATES = {"stopped agents (K_i(y) = F_i(y_2))": {},
                  "all agents, self included (eq. kern)": {"density_from": "all", "self_count": True}}
 
 
 def k_study(mode: Mode, runs: RunSource = cached_run) -> pd.DataFrame:
-    """k in {10, 500, 50000}: slow transitions for small k, premature stops for large k."""
+    """k from 10 to 50000: slow transitions for small k, premature stops for large k."""
     return study(mode, "k", K_VALUES, runs)
 
 
 def eps_study(mode: Mode, runs: RunSource = cached_run) -> pd.DataFrame:
-    """eps in {0.1, 5, 20}, with the theory's estimate (stopped agents, no self term) and the text's
+    """eps from 0.1 to 20, with the theory's estimate (stopped agents, no self term) and the text's
     literal sum over all agents including each agent's own kernel term."""
     parts = []
     for label, fixed in EPS_ESTIMATES.items():
