@@ -16,6 +16,7 @@ parts:
     chapters:
       - file: checks
       - file: convergence
+      - file: verification
       - file: audit
       - file: errata
   - caption: The package

@@ -34,7 +34,7 @@ def _brockett_bracket() -> dict:
     box = HeisenbergBox(hi=(100.0, 100.0, 100.0))
     pts = box.sample_uniform(np.random.default_rng(0), 100)
     return {"[X1, X2]": str(list(box.symbolic_bracket())), "min rank of {X1, X2, [X1, X2]}": int(box.bracket_rank(pts).min()),
-            "rank of {X1, X2} (span V = TM needs 3)": 2, "div X_i (Lebesgue)": [str(d) for d in box.field_divergences()]}
+            "rank of {X1, X2} (span V = TM needs 3)": 2, "div X_i (Lebesgue)": [str(d) for d in box.divergences()]}
 
 
 def _brockett_target_bounds(floor: float) -> dict:
@@ -135,6 +135,13 @@ AUDIT: tuple[AuditEntry, ...] = (
                "the report of 40 moving agents is not reachable as stated", ),
     AuditEntry("brockett-interacting", "Section V", "the reported count is reachable with the stated k and units",
                "violated", _reachability, "densities counted in agents per unit volume reach it"),
+    AuditEntry("nilmanifold", "thm:stablin", "asmp1(2): M compact without boundary (the Brockett fields on "
+               "Gamma\\H, the quotient of the Heisenberg group by its integer lattice)", "holds",
+               lambda: _box_space_status("nilmanifold"),
+               "not an example of the paper: the space on which the Brockett-field statements apply literally "
+               "(the checks run on it; the Heisenberg box keeps its boundary)"),
+    AuditEntry("nilmanifold", "Section IV theorems", "asmp2(2): compact manifold without boundary, A = sum X_i^* X_i",
+               "holds", lambda: _box_space_status("nilmanifold")),
     AuditEntry("sphere-interacting", "Section IV theorems", "asmp2(2): compact manifold without boundary, A = sum X_i^* X_i "
                "(the paper's -A is the sign slip of E-asmp2-sign)", "holds", _sphere_rank),
     AuditEntry("sphere-interacting", "Section V", "the target is a nonempty density", "violated",

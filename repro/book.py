@@ -653,15 +653,14 @@ def image(fig):
     saving settings, as :func:`repro.plotting.save` does), after which the figure is closed."""
     import io
 
-    import matplotlib.pyplot as plt
     from IPython.display import Image
 
-    from .plotting import style
+    from .plotting import close, style
 
     buf = io.BytesIO()
     with style():
         fig.savefig(buf, format="png")
-    plt.close(fig)
+    close(fig)
     return Image(data=buf.getvalue(), format="png")
 
 

@@ -4,7 +4,9 @@ A cached result is reused only while the code that made it is unchanged.  Hashin
 package would redo every run after any edit (a figure's colour, a docstring of the book); so a
 fingerprint covers the *import closure* of the module that does the work: every module of
 ``repro`` it imports, at module level or inside a function, transitively, read from the
-sources (:mod:`ast`), not from what happens to be imported in this process.
+sources (:mod:`ast`), not from what happens to be imported in this process.  What is hashed is
+each module's syntax tree without its docstrings, so an edit of a comment or a docstring keeps
+the cache, and any change of the code does not.
 """
 
 from __future__ import annotations
@@ -72,11 +74,23 @@ def closure(module: str) -> tuple[str, ...]:
     return tuple(sorted(seen))
 
 
+def code_text(path: Path) -> str:
+    """The module's syntax tree without docstrings (comments are not in the tree either)."""
+    tree = ast.parse(path.read_bytes())
+    for node in ast.walk(tree):
+        if isinstance(node, (ast.Module, ast.ClassDef, ast.FunctionDef, ast.AsyncFunctionDef)):
+            body = node.body
+            if body and isinstance(body[0], ast.Expr) and isinstance(getattr(body[0], "value", None), ast.Constant) \
+                    and isinstance(body[0].value.value, str):
+                node.body = body[1:] or [ast.Pass()]
+    return ast.dump(tree, include_attributes=False)
+
+
 @lru_cache(maxsize=None)
 def fingerprint(*modules: str) -> str:
-    """SHA-256 (16 hex digits) of the sources of the import closure of ``modules``."""
+    """SHA-256 (16 hex digits) of the code (:func:`code_text`) of the import closure of ``modules``."""
     mods = _sources()
     h = hashlib.sha256()
     for m in sorted({x for mod in modules for x in closure(mod)}):
-        h.update(m.encode() + b"\0" + mods[m].read_bytes() + b"\0")
+        h.update(m.encode() + b"\0" + code_text(mods[m]).encode() + b"\0")
     return h.hexdigest()[:16]

@@ -199,8 +199,9 @@ def test_a_copied_results_folder_is_self_contained(smoke, tmp_path):
     assert all(not Path(p).is_absolute() for ps in manifest["results"].values() for p in ps)
     assert verify_paths([second]).ok
     written = refresh_reference_data(second, manifest, tmp_path / "data")
+    slug = Mode.from_name(manifest["mode"]).slug
     assert sorted(Path(p).name for p in written.values()) == sorted(
-        f"section5_{k}_{Mode.from_name(manifest['mode']).slug}.csv" for k in ("numbers", "curves", "k_study", "eps_study"))
+        f"section5_{k}_{slug}.csv" for k in ("numbers", "curves", "k_study", "eps_study"))
     report = verify_paths([tmp_path / "data"])
     assert report.ok and report.external > 0
     shutil.rmtree(second / "results")
@@ -245,3 +246,24 @@ def test_reproduce_killed_and_resumed_recomputes_only_unfinished_tasks(smoke, tm
     assert {n: (tasks / n).stat().st_mtime_ns for n in finished} == finished  # not rewritten
     assert outputs(out) == outputs(smoke)  # bit for bit the uninterrupted run's
     assert verify_paths([out]).ok
+
+
+# --- code fingerprints (what decides that a cached run is stale) ----------------------------------------
+
+def test_a_fingerprint_ignores_docstrings_and_comments_but_not_code(tmp_path):
+    from repro.fingerprint import code_text
+
+    a, b, c = tmp_path / "a.py", tmp_path / "b.py", tmp_path / "c.py"
+    a.write_text('"""Module."""\n\ndef f(x):\n    """Doc."""\n    return 2 * x  # twice\n')
+    b.write_text('"""Another text."""\n\ndef f(x):\n    """Other doc."""\n    return 2 * x\n')
+    c.write_text('"""Module."""\n\ndef f(x):\n    """Doc."""\n    return 3 * x  # twice\n')
+    assert code_text(a) == code_text(b) != code_text(c)
+
+
+def test_the_run_fingerprint_covers_the_solvers_and_not_the_figures():
+    from repro.fingerprint import closure
+
+    runs = closure("repro.section5.runs")
+    assert {"repro.particles.sde", "repro.particles.hybrid", "repro.examples.run", "repro.targets"} <= set(runs)
+    assert not any(m.startswith(("repro.plotting", "repro.book", "repro.errata")) for m in runs)
+    assert "repro.plotting.figures" in closure("repro.section5.registry")  # imported inside a function

@@ -46,18 +46,18 @@ def test_sphere_flow_stays_and_composes():
     assert_tangent(s, x, s.fields(x)[1])
 
 
-@pytest.mark.parametrize("conv", ["left", "right"])
+@pytest.mark.parametrize("conv", ["right-invariant", "left-invariant"])
 def test_so3_flow_stays_and_matches_expm(conv):
     from scipy.linalg import expm
 
     g = SO3(conv)
-    A = random_rotations(("flow-so3", conv == "left"), 50)
+    A = random_rotations(("flow-so3", conv == "right-invariant"), 50)
     c = rng_for(("flow-so3-c", 1)).standard_normal((50, 2)) * 2
     Y = g.flow(A, c)
     assert_rotations(Y)
     for a, ci, y in zip(as_matrices(A)[:5], c[:5], as_matrices(Y)[:5]):
         E = expm(ci[0] * B1 + ci[1] * B2)
-        assert_close_points(y, E @ a if conv == "left" else a @ E)
+        assert_close_points(y, E @ a if conv == "right-invariant" else a @ E)
     assert_tangent(g, A, g.fields(A)[0])
 
 
@@ -65,9 +65,8 @@ def test_so3_flow_stays_and_matches_expm(conv):
 
 def test_brackets():
     s = Sphere()
-    X = s.symbolic_fields(include_bracket_field=True)
-    assert sp.simplify(s.symbolic_bracket() - X[2]) == sp.zeros(3, 1)  # [X~1, X~2] = X~3
-    assert SO3("left").bracket_sign() == 1 and SO3("right").bracket_sign() == -1
+    assert sp.simplify(s.symbolic_bracket() - s.bracket_field()) == sp.zeros(3, 1)  # [X~1, X~2] = X~3
+    assert SO3("right-invariant").bracket_sign() == 1 and SO3("left-invariant").bracket_sign() == -1
     # the matrix commutator itself: [B1, B2] = B1 B2 - B2 B1 = -B3
     assert np.array_equal(B1 @ B2 - B2 @ B1, -B3)
 
@@ -75,10 +74,10 @@ def test_brackets():
 def test_ranks():
     s = Sphere()
     x = random_sphere_points("rank", 100)
-    assert np.all(s.bracket_rank(x) == 2) and np.all(s.field_rank(x) == 2)
+    assert np.all(s.bracket_rank(x) == 2) and np.all(s.bracket_rank(x, depth=0) == 2)
     t = np.linspace(0, 2 * np.pi, 7)
     circle = np.stack([0 * t, np.cos(t), np.sin(t)], axis=1)
-    assert np.all(s.field_rank(circle) == 1) and np.all(s.bracket_rank(circle) == 2)
+    assert np.all(s.bracket_rank(circle, depth=0) == 1) and np.all(s.bracket_rank(circle) == 2)
     g = SO3()
     A = random_rotations("rank-so3", 30)
     assert np.all(g.bracket_rank(A) == 3) and np.all(g.bracket_rank(A, nfields=1) == 1)
@@ -88,10 +87,11 @@ def test_ranks():
 
 def test_skew_adjoint_and_invariance():
     assert Sphere().skew_adjointness_defect(rng_for("skew-s2")) < 1e-13
-    for conv in ("left", "right"):
+    for conv in ("right-invariant", "left-invariant"):
         assert SO3(conv).skew_adjointness_defect(rng_for(("skew-so3", len(conv)))) < 1e-13
-    assert SO3("left").invariance_defect("right") < 1e-14 < SO3("left").invariance_defect("left")
-    assert SO3("right").invariance_defect("left") < 1e-14 < SO3("right").invariance_defect("right")
+    right_inv, left_inv = SO3("right-invariant"), SO3("left-invariant")
+    assert right_inv.invariance_defect("right") < 1e-14 < right_inv.invariance_defect("left")
+    assert left_inv.invariance_defect("left") < 1e-14 < left_inv.invariance_defect("right")
 
 
 def test_haar_invariance_by_quadrature():
@@ -191,7 +191,7 @@ def test_sphere_grid_structure():
 
 
 def test_so3_grid_structure_and_block_spectrum():
-    for conv in ("left", "right"):
+    for conv in ("right-invariant", "left-invariant"):
         g = so3_grid(SO3(conv), 4)
         assert g.n == 1024 and abs(g.total_volume - 1) < 1e-12 and g.meta["landing_error"] < 1e-12
         assert_rotations(g.points)  # rotation vectors, read back as matrices
@@ -225,6 +225,8 @@ def test_so3_block_spectrum_matches_graph_n8():
     lambda: Sphere().flow(np.zeros((2, 3)), np.zeros((2, 3))),
     lambda: Sphere().fields(np.zeros((2, 4))),
     lambda: SO3("middle"),
+    lambda: SO3("left"),  # the old name of "right-invariant"
+    lambda: SO3("right"),
     lambda: SO3().fields(np.zeros((2, 8))),
     lambda: SO3().flow(flatten(np.eye(3)), np.zeros((2, 2))),
     lambda: push_forward(flatten(np.eye(3)), [1.0, 1.0, 0.0]),
@@ -243,3 +245,17 @@ def test_bad_input(call):
     with pytest.raises(ReproInputError) as exc:
         call()
     assert "\n" not in str(exc.value)
+
+
+def test_conventions_are_named_by_the_invariance_of_the_fields():
+    """X_i(A) = B_i A (the paper's formula) is right-invariant; the old side names are refused."""
+    assert SO3().convention == "right-invariant" and SO3().code == "so3-right-invariant"
+    with pytest.raises(ReproInputError, match="'left' is now called 'right-invariant'"):
+        SO3("left")
+    with pytest.raises(ReproInputError, match="'right' is now called 'left-invariant'"):
+        SO3("right")
+
+
+def test_unnormalized_volumes():
+    assert Sphere().unnormalized_volume == 4 * np.pi and Sphere(normalized=False).volume == 4 * np.pi
+    assert SO3().unnormalized_volume == 8 * np.pi**2 and SO3().volume == 1.0

@@ -13,6 +13,7 @@ from repro.feedback import controls as feedback_controls
 from repro.grid.builders import heisenberg_lattice
 from repro.grid.operator import assemble
 from repro.particles import coefficients as co
+from repro.particles.codes import STEPPERS, stepper
 from repro.particles.ensemble import (GridCells, SphereCells, ball_box_volume, binomial_mad, cell_masses, chi2_test,
                                       l1_distance, regular_cells, sampling_floor)
 from repro.particles.hybrid import HybridConfig, estimate_density, simulate_hybrid
@@ -104,9 +105,10 @@ def test_brockett_step_is_the_exact_flow():
         np.testing.assert_allclose(step(x, c), box.flow(x[None], c[None])[0], rtol=0, atol=1e-15)
 
 
-@pytest.mark.parametrize("space", [get_space("sphere"), SO3("left"), SO3("right")], ids=["sphere", "so3-left", "so3-right"])
+@pytest.mark.parametrize("space", [get_space("sphere"), SO3("right-invariant"), SO3("left-invariant")],
+                         ids=["sphere", "so3-right-invariant", "so3-left-invariant"])
 def test_rotation_step_is_the_exact_flow(space):
-    code = {"sphere": 2, "so3": 3 if getattr(space, "convention", "") == "left" else 4}[space.name]
+    code = stepper(space).kernel
 
     @numba.njit
     def step(c, x):
@@ -123,8 +125,25 @@ def test_rotation_step_is_the_exact_flow(space):
     assert space.contains(got).all()
 
 
+def test_steppers_are_named_by_space_codes_with_unique_kernel_constants():
+    kernels = [s.kernel for s in STEPPERS.values()]
+    assert len(set(kernels)) == len(kernels)
+    for space in (get_space("euclidean"), get_space("heisenberg"), get_space("sphere"), SO3("right-invariant"),
+                  SO3("left-invariant")):
+        assert stepper(space) is STEPPERS[space.code]
+    assert stepper(SO3("right-invariant")).kernel != stepper(SO3("left-invariant")).kernel
+
+
+def test_hybrid_refuses_a_space_without_a_kernel_estimate():
+    space = SO3()
+    cfg = HybridConfig(dt=1e-2, eps=0.1, r1=PaperLinear("left"), r2=PaperLinear("right"))
+    with pytest.raises(ReproInputError, match="switching diffusion runs on euclidean, heisenberg, sphere"):
+        simulate_hybrid(space, lambda x: np.ones(len(x)), space.sample_uniform(np.random.default_rng(0), 4),
+                        np.ones(4, bool), [0.01], cfg)
+
+
 def test_so3_target_runs_and_stays_on_so3():
-    space = SO3("left")
+    space = SO3("right-invariant")
     x0 = space.sample_uniform(np.random.default_rng(3), 300)
     run = simulate(space, x0, [0.05], SDEConfig(dt=0.01), co.So3DiagonalTarget(0.2), Streams(0, ("so3",)))
     assert space.contains(run.positions[-1], atol=1e-10).all()

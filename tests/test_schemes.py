@@ -73,8 +73,9 @@ def reference_controls(scheme, space, target, grad, D, dt, x, xi):
     return c
 
 
-SPACES = [get_space("euclidean"), get_space("heisenberg"), get_space("sphere"), SO3("left"), SO3("right")]
-IDS = ["euclidean", "heisenberg", "sphere", "so3-left", "so3-right"]
+SPACES = [get_space("euclidean"), get_space("heisenberg"), get_space("sphere"), SO3("right-invariant"),
+          SO3("left-invariant")]
+IDS = [s.code for s in SPACES]
 
 
 @pytest.mark.parametrize("scheme", SMOOTH)

@@ -10,8 +10,6 @@ import scipy.sparse.linalg as spla
 
 from repro.grid.operator import assemble
 from repro.grid.spectrum import low_spectrum
-from repro.lie import numeric_rank
-from repro.spaces.boxes import CoordinateBox
 
 from .cases import Case
 from .registry import Outcome, register
@@ -19,21 +17,15 @@ from .registry import Outcome, register
 TITLE = "Chow-Rashevsky condition: X_1, X_2, [X_1, X_2] span TM; on the grid, kernel of A = constants"
 
 
-def bracket_rank(space, points: np.ndarray, nfields: int | None = None) -> np.ndarray:
-    if isinstance(space, CoordinateBox):
-        fields = space.symbolic_fields()[: nfields or space.m]
-        return numeric_rank(fields, space.coords, points, depth=2)
-    return space.bracket_rank(points, nfields=nfields) if nfields else space.bracket_rank(points)
-
-
 @register("chow", "bracket-rank", title=TITLE, hypotheses=("smooth vector fields X_1..X_m",), assumptions=("chow",),
-          statement="rank span{X_i, [X_i, X_j], ...} = dim M at every point (checked at 200 uniform points).",
+          statement="rank span{X_i, [X_i, X_j], ...} = dim M at every point (checked at 200 uniform points, with "
+                    "the brackets to the depth the space declares).",
           quantity="min over sampled points of rank - dim M", sense=">=",
           control="X_1 alone (its Lie algebra has rank 1)")
 def rank(case: Case, control: bool) -> Outcome:
     sp = case.space
     pts = sp.sample_uniform(np.random.default_rng(np.random.SeedSequence([7, 1])), 200)
-    r = bracket_rank(sp, pts, nfields=1 if control else None)
+    r = sp.bracket_rank(pts, depth=sp.bracket_depth, nfields=1 if control else None)
     return Outcome(float(r.min() - sp.dim), 0.0, {"min_rank": int(r.min()), "dim": sp.dim})
 
 

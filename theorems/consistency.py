@@ -23,6 +23,7 @@ from repro.grid.builders import heisenberg_lattice
 from repro.grid.graph import WeightedGraph
 from repro.grid.operator import assemble
 from repro.grid.spectrum import low_spectrum
+from repro.numerics import loglog_slope
 from repro.spaces import get_space
 
 from .cases import Case
@@ -76,7 +77,7 @@ def euclidean_order(case: Case, control: bool) -> Outcome:
     hs, lams = spectra(case, control)
     exact = case.exact_eigenvalues(K + 1)[1:]
     err = np.array([np.abs(lam - exact) / exact for lam in lams])  # (levels, K)
-    orders = np.array([np.polyfit(np.log(hs), np.log(err[:, k]), 1)[0] for k in range(K)])
+    orders = np.array([loglog_slope(hs, err[:, k]) for k in range(K)])
     band = (1.8, 2.3)
     return Outcome(worst_in_band(orders, band), band, {"h": hs, "orders": orders, "rel_error": err, "finest_rel_error": err[-1],
                                                        "exact": exact})

@@ -37,9 +37,14 @@ def one_sided_mean(op: GeneratorA) -> sps.csr_matrix:
 
 
 def boundary_nodes(op: GeneratorA) -> np.ndarray:
-    """Nodes with fewer edges than the most connected node (the box faces)."""
+    """Nodes with fewer edges than the most connected node (the box faces); on a grid where every
+    node has the same degree (a closed manifold), the lowest decile of the first coordinate."""
     deg = op.graph.degree
-    return np.flatnonzero(deg < deg.max())
+    nodes = np.flatnonzero(deg < deg.max())
+    if nodes.size == 0:
+        x = op.graph.points[:, 0]
+        nodes = np.flatnonzero(x <= np.quantile(x, 0.1))
+    return nodes
 
 
 def leaky(matrix: sps.csr_matrix, nodes: np.ndarray, rate: float) -> sps.csr_matrix:

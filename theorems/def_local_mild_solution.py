@@ -15,15 +15,16 @@ from __future__ import annotations
 
 import numpy as np
 
+from repro.grid.norms import l2
 from repro.grid.operator import GeneratorA
 from repro.grid.stepping import exp_step
-from repro.semilinear.linear_nonauto import l2
+from repro.numerics import loglog_slope
 from repro.semilinear.model import ClosedLoop
 from repro.semilinear.solver import solve
 
 from .cases import Case
 from .registry import Outcome, register
-from .semilinear_inputs import closed_loop_inputs, fit_slope, realize
+from .semilinear_inputs import closed_loop_inputs, realize
 from .strategies import explore
 
 LABEL = "def:local-mild-solution"
@@ -67,7 +68,7 @@ def duhamel(case: Case, control: bool) -> Outcome:
         if res[0] <= 1e-12:  # the trajectory satisfies the equations to rounding at every dt
             rows.append({"residuals": res, "dt": dts, "order": None, "resolved_to_rounding": True})
             return 0.0
-        order = fit_slope(dts, res)
+        order = loglog_slope(dts, res)
         rows.append({"residuals": res, "dt": dts, "order": order, "resolved_to_rounding": False})
         return abs(order - 2.0)
 

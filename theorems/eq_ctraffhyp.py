@@ -12,6 +12,7 @@ import numpy as np
 from scipy.sparse.csgraph import shortest_path
 
 from repro.grid.builders import heisenberg_lattice
+from repro.numerics import loglog_slope
 from repro.spaces.boxes import EuclideanBox, HeisenbergBox
 
 from .cases import BOXES, Case
@@ -54,6 +55,6 @@ def ball_box(case: Case, control: bool) -> Outcome:
     finite = bool(np.all(np.isfinite(hops)))
     if not finite or np.any(reach <= 0):
         return Outcome(float("nan"), band, {"finite_distance": finite, "reach": reach})
-    s = float(np.polyfit(np.log(radii), np.log(reach), 1)[0])
+    s = loglog_slope(radii, reach)
     return Outcome(s, band, {"finite_distance": finite, "radii": radii, "reach": reach,
                              "max_hop_distance": float(hops.max())})

@@ -16,12 +16,14 @@ from __future__ import annotations
 import numpy as np
 from hypothesis import strategies as st
 
+from repro.grid.norms import sup_norm
 from repro.grid.operator import assemble
-from repro.semilinear.linear_nonauto import PiecewiseConstant, solve_coupled, sup_norm
+from repro.numerics import loglog_slope
+from repro.semilinear.linear_nonauto import PiecewiseConstant, solve_coupled
 
 from .cases import Case
 from .registry import Outcome, register
-from .semilinear_inputs import fit_slope, growth_bound, growth_ratios, magnitudes, pairs, rates
+from .semilinear_inputs import growth_bound, growth_ratios, magnitudes, pairs, rates
 from .strategies import explore
 
 LABEL = "lem:linfbnd"
@@ -106,7 +108,7 @@ def approximation(case: Case, control: bool) -> Outcome:
         for N in levels:
             Y1, Y2 = run(4 if control else N)
             err.append(sup_norm(g, Y1 - R1, Y2 - R2) / sup_norm(g, R1, R2))
-        order = -fit_slope(levels, err)
+        order = -loglog_slope(levels, err)
         rows.append({"errors": err, "order": order, "c": c})
         return order
 

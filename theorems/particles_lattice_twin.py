@@ -18,7 +18,8 @@ import numpy as np
 
 from repro.grid.operator import assemble
 from repro.grid.stepping import exp_step
-from repro.particles.ensemble import binomial_mad, l1_distance, slope
+from repro.numerics import loglog_slope
+from repro.particles.ensemble import binomial_mad, l1_distance
 from repro.particles.lattice_twin import linear_twin, semilinear_twin
 from repro.semilinear.model import ClosedLoop
 from repro.semilinear.reactions import PaperLinear
@@ -99,7 +100,7 @@ def _rate(counts_fn, case, control) -> Outcome:
         errs.append(float(np.mean([l1_distance(c, P) for c, P in runs])))
     P = runs[0][1]
     iid = [float(binomial_mad(n, P).sum() / n) for n in NS]
-    return Outcome(slope(NS, errs), BAND, {"N": list(NS), "mean_L1": errs, "iid_mean_L1": iid, "reps": REPS,
+    return Outcome(loglog_slope(NS, errs), BAND, {"N": list(NS), "mean_L1": errs, "iid_mean_L1": iid, "reps": REPS,
                                            **slope_test(NS, errs, -0.5)})
 
 

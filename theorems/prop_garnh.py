@@ -28,14 +28,16 @@ def kato(case: Case, control: bool) -> Outcome:
         pa, pb, us = x
         good = assemble(g, pa.realize(g), pb.realize(g))
         op = negative_couplings(good, 0.5) if control else good
-        # the drawn vector and a fixed battery with the same seed: waves of several frequencies, a hop pattern
+        # the drawn vector and a fixed battery with the same seed: waves of several frequencies, a hop pattern;
         battery = [us] + [SignedSpec(kind, us.seed, freq, 0.0) for kind, freq in
                           (("wave", 1.0), ("wave", 0.5), ("wave", 0.25), ("hops", 0.0), ("noise", 0.0))]
-        worst = -np.inf
-        for spec in battery:
-            u = spec.realize(g)
-            worst = max(worst, (op.form(np.abs(u), np.abs(u)) - op.form(u, u)) / good.form(u, u))
-        return worst
+        vectors = [spec.realize(g) for spec in battery]
+        # the inequality can fail only across a negative coupling: u = e_i - e_j at the smallest coupling
+        K = op.K.tocoo()
+        k = int(np.argmin(np.where(K.row != K.col, K.data, np.inf)))
+        pair = np.zeros(g.n)
+        pair[K.row[k]], pair[K.col[k]] = 1.0, -1.0
+        return max((op.form(np.abs(u), np.abs(u)) - op.form(u, u)) / good.form(u, u) for u in vectors + [pair])
 
     ex = explore(st.tuples(coefficients(), coefficients(), signed_vectors()), measure, examples=8)
     return Outcome(ex.worst, 1e-12, {"worst_example": repr(ex.example)})

@@ -28,6 +28,8 @@ from typing import Any, Callable, Literal
 
 import numpy as np
 
+from repro.registry import Registry
+
 Sense = Literal["<=", ">=", "in"]
 
 
@@ -71,7 +73,7 @@ class Check:
         return f"{self.label}/{self.part}"
 
 
-REGISTRY: dict[str, Check] = {}
+REGISTRY: Registry[Check] = Registry("check")
 
 
 def satisfied(sense: Sense, measured: float, bound) -> bool:
@@ -114,11 +116,9 @@ def register(label: str, part: str, *, title: str, statement: str, hypotheses: t
     def deco(fn: Callable[..., Outcome]) -> Callable[..., Outcome]:
         src = inspect.getsourcefile(fn) or "?"
         line = inspect.getsourcelines(fn)[1]
-        key = f"{label}/{part}"
-        if key in REGISTRY:
-            raise ValueError(f"check {key} registered twice")
-        REGISTRY[key] = Check(label, part, title, " ".join(statement.split()), hypotheses, spaces, quantity, sense,
-                              control, fn, f"{src}:{line}", slow, tuple(assumptions), bool(statistical))
+        REGISTRY.add(f"{label}/{part}", Check(label, part, title, " ".join(statement.split()), hypotheses, spaces,
+                                              quantity, sense, control, fn, f"{src}:{line}", slow, tuple(assumptions),
+                                              bool(statistical)))
         return fn
 
     return deco
@@ -240,15 +240,7 @@ def run_check(check: Check, space: str) -> Record:
 
 def load_all() -> dict[str, Check]:
     """Import every theorem module so that its checks register."""
-    import importlib
-    import pkgutil
-
-    import theorems
-
-    for mod in pkgutil.iter_modules(theorems.__path__):
-        if mod.name not in {"registry", "cases", "strategies", "profiles", "__main__"}:
-            importlib.import_module(f"theorems.{mod.name}")
-    return REGISTRY
+    return REGISTRY.load("theorems", skip={"registry", "cases", "strategies", "profiles", "runner", "__main__"})
 
 
 def select(labels: list[str] | None = None, spaces: list[str] | None = None, include_slow: bool = False) -> list[tuple[Check, str]]:

@@ -19,6 +19,7 @@ from functools import lru_cache
 import numpy as np
 
 from repro.grid.operator import assemble
+from repro.numerics import loglog_slope
 from repro.semilinear.model import ClosedLoop
 from repro.semilinear.reactions import PaperLinear
 from repro.semilinear.solver import solve
@@ -79,6 +80,6 @@ def refinement(case: Case, control: bool) -> Outcome:
     runs = [_jump_run(case, r) for r in case.refinements]
     h = np.array([r[0] for r in runs])
     v = np.array([r[1] if control else r[2] for r in runs])
-    s = -float(np.polyfit(np.log(h), np.log(v), 1)[0])
+    s = -loglog_slope(h, v)
     return Outcome(s, 0.25, {"h": h.tolist(), "h1": v.tolist(), "h1_y1": [r[1] for r in runs], "h1_y2": [r[2] for r in runs],
                              "resolutions": list(case.refinements)})

@@ -182,11 +182,6 @@ def h1_seminorm(op: GeneratorA, u: np.ndarray) -> float:
         return float(np.sqrt(max(op.form(u, u), 0.0)))
 
 
-def fit_slope(x, y) -> float:
-    """Least-squares slope of log y against log x."""
-    return float(np.polyfit(np.log(np.asarray(x, float)), np.log(np.asarray(y, float)), 1)[0])
-
-
 #: Strang step of the checks (the reaction is exact, so large steps keep every structural property)
 DT = 0.05
 

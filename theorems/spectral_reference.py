@@ -22,6 +22,7 @@ import numpy as np
 from repro.grid.manifold_builders import so3_grid, so3_grid_spectrum, sphere_grid
 from repro.grid.operator import assemble
 from repro.grid.spectrum import low_spectrum
+from repro.numerics import loglog_slope
 from repro.spaces.so3 import haar_rule
 from repro.spaces.sphere import Sphere, gauss_sphere_rule
 
@@ -142,7 +143,7 @@ def eigen_errors(space_name: str, control: bool) -> dict:
         nodes.append(nn)
         if "block_vs_graph" in extra:
             cross.append(extra["block_vs_graph"])
-    slope = float(np.polyfit(np.log(hs), np.log(errs), 1)[0])
+    slope = loglog_slope(hs, errs)
     pair = [float(np.log(errs[i] / errs[i + 1]) / np.log(hs[i] / hs[i + 1])) for i in range(len(hs) - 1)]
     rec = {"levels": list(LEVELS[space_name]), "nodes": nodes, "h": hs, "max_rel_error": errs, "order_fit": slope,
            "order_pairwise": pair, "worst_index": worst, "K": K, "variant": variant}

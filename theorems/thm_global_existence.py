@@ -27,14 +27,16 @@ from functools import lru_cache
 import numpy as np
 from hypothesis import strategies as st
 
-from repro.semilinear.linear_nonauto import picard_map, sup_norm
+from repro.grid.norms import sup_norm
+from repro.numerics import loglog_slope
+from repro.semilinear.linear_nonauto import picard_map
 from repro.semilinear.model import ClosedLoop
 from repro.semilinear.reactions import PaperLinear, SquareRoot
 from repro.semilinear.solver import solve
 
 from .cases import Case
 from .registry import Outcome, register
-from .semilinear_inputs import ReactionSpec, SplitSpec, TargetSpec, closed_loop_inputs, fit_slope, reactions, realize, targets
+from .semilinear_inputs import ReactionSpec, SplitSpec, TargetSpec, closed_loop_inputs, reactions, realize, targets
 from .strategies import DensitySpec, densities, explore, unit_floats
 
 LABEL = "thm:global-existence"
@@ -88,7 +90,7 @@ def picard_contraction(case: Case, control: bool) -> Outcome:
                                SquareRoot("right", model.r2.lipschitz, model.r2.bound))
         Ts = [4 * Tstar, 2 * Tstar, Tstar, 0.5 * Tstar]
         L = [picard_lipschitz(model, y1, y2, T, x[1].seed) for T in Ts]
-        rows.append({"T": Ts, "L": L, "exponent_q": fit_slope(Ts, L), "K": K, "c": c})
+        rows.append({"T": Ts, "L": L, "exponent_q": loglog_slope(Ts, L), "K": K, "c": c})
         return L[-1]
 
     # the control's counterexample: half the nodes exactly at y^d (z = 0, where sqrt is not Lipschitz)
@@ -116,7 +118,7 @@ def dt_order(case: Case, control: bool) -> Outcome:
         if d[0] <= 1e-11 * sup_norm(g, sols[-1].y1, sols[-1].y2):  # every dt gives the same state to rounding
             rows.append({"differences": d, "order": None, "resolved_to_rounding": True})
             return 0.0
-        order = fit_slope([T / N for N in levels[:-1]], d)
+        order = loglog_slope([T / N for N in levels[:-1]], d)
         rows.append({"differences": d, "order": order, "resolved_to_rounding": False})
         return abs(order - 2.0)
 

@@ -15,6 +15,7 @@ from repro.feedback import LAWS, pair
 from repro.grid.operator import assemble
 from repro.grid.spectrum import low_spectrum
 from repro.grid.stepping import exp_step
+from repro.numerics import loglog_slope
 
 from .cases import Case
 from .registry import Outcome, register
@@ -86,7 +87,7 @@ def gap(case: Case, control: bool) -> Outcome:
             for d in deltas:
                 p = pair(law, two_ball_target(case, d))
                 lams.append(gap_of(assemble(g, p.a, p.b)) / lam11)
-            slope = float(np.polyfit(np.log(deltas[2:]), np.log(lams[2:]), 1)[0])
+            slope = loglog_slope(deltas[2:], lams[2:])
             sweep[law] = {"delta": deltas, "lambda1_over_lambda1_11": lams, "exponent": slope}
         return Outcome(sweep["drift"]["lambda1_over_lambda1_11"][-1], CLASS_LO**2,
                        {"sweep": sweep, "note": "lambda_1 ~ delta^exponent; exponent > 0 means the gap closes as delta -> 0"})

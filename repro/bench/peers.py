@@ -1,98 +1,168 @@
-"""Peer comparison: degenerate diffusion u_t = div(D grad u), D = sum X_i X_i^T of the Brockett
-fields, on [-1, 1]^3, zero flux, an indicator initial condition, to t = 0.5.
+"""Peer comparison at equal accuracy: degenerate diffusion u_t = div(D grad u), D = sum X_i X_i^T
+of the Brockett fields, on [-1, 1]^3, zero flux, an indicator initial condition, to t = 0.5
+(:mod:`repro.bench.workprecision` defines the problem, the figures and the reference).
 
-This package: the Brockett lattice with h = 1/8 (16 x 16 x 128 = 32768 nodes) and the exact
-uniformization step.  FiPy (the finite-volume package a user would otherwise pick): a 32^3 grid
-with the anisotropic diffusion tensor, implicit steps (dt = 0.01) and its default solver.
-Figures for both: wall time, relative mass drift, min(u)/max(u0), and the second moment
-<x3^2>.  FiPy is optional (extra ``peers``); without it the record says so."""
+Each method runs over a sequence of resolutions; every run's error in <x3^2> and in L1 (the
+density averaged over the 8^3 cubes of side 1/4) is measured against a converged reference, and
+its wall time is the minimum of repeats.  The figure is the time to reach the same error
+(work-precision): a peer's time at each of its runs over this package's time at that error,
+log-log interpolated along this package's front.
+
+Configurations, each the method's best documented one for this problem:
+
+* repro: the Brockett lattice (h, h, h^2) with the exact uniformization step (no time error, mass
+  kept to rounding, positive entrywise); resolutions h = 1/4, 1/8, 1/12, 1/16.
+* FiPy: implicit (backward Euler) finite volumes on n^3 cells with the anisotropic tensor; scipy
+  ``LinearPCGSolver`` (conjugate gradients: the matrix FiPy assembles is symmetric, its tensor
+  cross terms go to the right-hand side) with the Jacobi preconditioner at relative tolerance
+  1e-8, below every discretization error compared and still mass-conserving to 1e-8.  Its
+  default solver (LinearLUSolver, a sparse LU per step) is about 70x slower at n = 32; the ILU
+  preconditioner is not symmetric and stalls CG.  Zero flux as FiPy documents it: no diffusion
+  across exterior faces (its natural condition, zero normal gradient, lets the cross terms carry
+  1% of the mass out).  Backward Euler is first order in time, so the time step is part of the
+  resolution: several (n, steps) pairs are run and FiPy is credited with its front, the fastest
+  pair at each error.
+* py-pde: its finite differences of X1^2 + X2^2 on n^3 cells (Neumann faces) with its adaptive
+  explicit Runge-Kutta stepper (embedded error control) on the numba backend.  Its implicit
+  steppers (``implicit``, ``crank-nicolson``) solve each step by fixed-point iteration, which
+  converges only for dt |L| < 1, the explicit stability bound, so they cannot take longer steps
+  on this stiff problem; an adaptive explicit step is the fastest route it documents.  Its numba
+  compilation (once per grid) is recorded, not timed.
+
+FiPy and py-pde are optional (extra ``peers``); without them the record says so.  In quick mode
+the reference is the one saved by a full run (``peers_reference.json``, checked by each full run)
+and only the coarse resolutions run.
+"""
 
 from __future__ import annotations
 
-import time
+import json
+import os
+from pathlib import Path
+from typing import Any, Callable
 
 import numpy as np
 
-from ..grid.builders import heisenberg_lattice
-from ..grid.operator import assemble
-from ..grid.stepping import exp_step
-from ..spaces import HeisenbergBox
 from . import BenchRecord, benchmark
+from . import workprecision as wp
 
-T_END = 0.5
-
-
-def _indicator(points: np.ndarray) -> np.ndarray:
-    return (np.max(np.abs(points), axis=1) <= 0.25).astype(float)
-
-
-def lattice_run(h: float = 1 / 8) -> dict:
-    box = HeisenbergBox(lo=(-1.0, -1.0, -1.0), hi=(1.0, 1.0, 1.0))
-    t0 = time.perf_counter()
-    g = heisenberg_lattice(box, h)
-    op = assemble(g)
-    u0 = _indicator(g.points)
-    u0 /= g.integrate(u0)
-    u = exp_step(op, u0, T_END)
-    wall = time.perf_counter() - t0
-    m0, m1 = g.integrate(u0), g.integrate(u)
-    return {"wall": wall, "cells": g.n, "mass_drift": abs(m1 - m0) / m0, "min_over_max0": float(u.min() / u0.max()),
-            "x3_second_moment": float(g.integrate(u * g.points[:, 2] ** 2) / m1)}
+#: lattice spacings: the first three give the reference
+LATTICE = (1 / 4, 1 / 8, 1 / 16, 1 / 12)
+LATTICE_QUICK = (1 / 4, 1 / 8)
+#: FiPy (n, implicit steps to t = 0.5)
+FIPY = ((16, 12), (16, 25), (16, 50), (24, 25), (24, 50), (32, 25), (32, 50), (32, 100), (40, 50), (40, 100))
+FIPY_QUICK = ((16, 12), (16, 25))
+#: py-pde grids (n^3 cells)
+PYPDE = (16, 24, 32)
+REFERENCE_FILE = Path(__file__).with_name("peers_reference.json")
+GOAL = ">= 20x faster at equal error, mass drift <= 1e-12, no negative values"
 
 
-def fipy_run(n: int = 32, dt: float = 0.01) -> dict:
-    import fipy as fp
+def _available(module: str) -> bool:
+    try:
+        __import__(module)
+    except ImportError:
+        return False
+    return True
 
-    t0 = time.perf_counter()
-    L = 2.0
-    mesh = fp.Grid3D(nx=n, ny=n, nz=n, dx=L / n, dy=L / n, dz=L / n) + ((-1.0,), (-1.0,), (-1.0,))
-    x, y, z = mesh.cellCenters
-    u = fp.CellVariable(mesh=mesh, value=0.0)
-    u.setValue(1.0, where=(abs(x) <= 0.25) & (abs(y) <= 0.25) & (abs(z) <= 0.25))
-    vol = np.asarray(mesh.cellVolumes)
-    u0 = np.asarray(u.value).copy()
-    u.setValue(u0 / np.dot(vol, u0))
-    u0 = np.asarray(u.value).copy()
-    fx, fy, _ = mesh.faceCenters
-    D = fp.FaceVariable(mesh=mesh, rank=2, value=0.0)
-    fxv, fyv = np.asarray(fx), np.asarray(fy)
-    Dv = np.zeros((3, 3, fxv.size))
-    Dv[0, 0] = Dv[1, 1] = 1.0
-    Dv[0, 2] = Dv[2, 0] = -fyv
-    Dv[1, 2] = Dv[2, 1] = fxv
-    Dv[2, 2] = fxv**2 + fyv**2
-    D.setValue(Dv)
-    eq = fp.TransientTerm() == fp.DiffusionTerm(coeff=D)
-    steps = int(round(T_END / dt))
-    # FiPy's anisotropic diffusion term divides by zero inside its own code (numpy warns "divide by
-    # zero" and "invalid value"); the warnings are not this package's, and the solution FiPy
-    # returns is checked to be finite below
-    with np.errstate(divide="ignore", invalid="ignore"):
-        for _ in range(steps):
-            eq.solve(var=u, dt=dt)
-    wall = time.perf_counter() - t0
-    uv = np.asarray(u.value)
-    if not np.all(np.isfinite(uv)):
-        raise FloatingPointError("the FiPy peer returned non-finite values")
-    m0, m1 = np.dot(vol, u0), np.dot(vol, uv)
-    zc = np.asarray(z)
-    return {"wall": wall, "cells": n**3, "mass_drift": abs(m1 - m0) / m0, "min_over_max0": float(uv.min() / u0.max()),
-            "x3_second_moment": float(np.dot(vol, uv * zc**2) / m1), "dt": dt, "steps": steps}
+
+def saved_reference() -> dict[str, Any] | None:
+    """The reference a full run saved: x3, bins and how they were made; None if there is none."""
+    try:
+        return json.loads(REFERENCE_FILE.read_text())
+    except (OSError, ValueError):
+        return None
+
+
+def _reference(levels: list[wp.Run]) -> tuple[wp.Reference, dict[str, Any]]:
+    """The reference of this run's three levels, checked against (and replacing) the saved one."""
+    ref = wp.Reference.from_levels(levels[:3])
+    saved = saved_reference()
+    check = {"saved_x3": None if saved is None else saved["x3"],
+             "saved_l1_distance": None if saved is None else float(np.abs(np.asarray(saved["bins"]) - ref.bins).sum())}
+    try:
+        REFERENCE_FILE.write_text(json.dumps({**ref.to_json(), "bins": ref.bins.tolist()}, indent=1))
+    except OSError as exc:  # an installed, read-only package: the check above still stands
+        check["saved"] = f"not written ({exc})"
+    return ref, check
+
+
+def _runs(make: Callable[..., wp.Run], configs, repeat: int) -> list[wp.Run]:
+    return [make(*np.atleast_1d(c).tolist(), repeat=repeat) for c in configs]
+
+
+def equal_error(ours: list[wp.Run], theirs: list[wp.Run], ref: wp.Reference) -> dict[str, Any]:
+    """For each error measure: every peer run's time over ours at its error, and the peer's front."""
+    out: dict[str, Any] = {}
+    for key in ("x3_error", "l1_error"):
+        mine = [(r.wall, ref.errors(r)[key]) for r in ours]
+        rows = []
+        for r in theirs:
+            e = ref.errors(r)[key]
+            t, inside = wp.time_at_error(mine, e)
+            rows.append({"label": r.label, "error": e, "wall": r.wall, "repro_wall_at_error": t,
+                         "ratio": r.wall / t, "interpolated": inside})
+        best = wp.front([(r.wall, ref.errors(r)[key]) for r in theirs])
+        out[key] = {"runs": rows, "peer_front": best}
+    return out
+
+
+def _headline(table: dict[str, Any]) -> tuple[float, float, dict[str, Any]]:
+    """(peer time, our time, row) at the peer's most accurate run that our front reaches (interpolated),
+    else its most accurate run; over the L1 error."""
+    rows = table["l1_error"]["runs"]
+    inside = [r for r in rows if r["interpolated"]] or rows
+    row = min(inside, key=lambda r: r["error"])
+    # the fastest peer run at least as accurate as that one (its front at that error)
+    row = min((r for r in rows if r["error"] <= row["error"]), key=lambda r: r["wall"] / r["repro_wall_at_error"])
+    return row["wall"], row["repro_wall_at_error"], row
 
 
 @benchmark("peers")
 def peer_benchmarks(quick: bool = False) -> list[BenchRecord]:
-    ours = lattice_run(1 / 4 if quick else 1 / 8)
-    try:
-        import fipy  # noqa: F401
-    except ImportError:
-        return [BenchRecord("brockett diffusion t=0.5: repro", ours["wall"], "s", None, None, "FiPy",
-                            "FiPy not installed (pip install '.[peers]'); no peer figure", ours)]
-    theirs = fipy_run(16 if quick else 32)
-    return [
-        BenchRecord("brockett diffusion t=0.5: repro", ours["wall"], "s", theirs["wall"], theirs["wall"] / ours["wall"],
-                    "FiPy wall time", ">= 20x faster, mass drift <= 1e-12, no negative values",
-                    {"repro": ours, "fipy": theirs,
-                     "x3_second_moment_rel_diff": abs(ours["x3_second_moment"] - theirs["x3_second_moment"])
-                     / theirs["x3_second_moment"]}),
-    ]
+    repeat = 1 if quick else 3
+    load_before = [round(x, 2) for x in os.getloadavg()]
+    ours = [wp.lattice(h, repeat=repeat) for h in (LATTICE_QUICK if quick else LATTICE)]
+    if quick:
+        saved = saved_reference()
+        if saved is None:
+            return [BenchRecord("peers: repro lattice", ours[-1].wall, "s", None, None, "", GOAL,
+                                {"peers": "not run: no saved reference (run repro bench peers once)"})]
+        ref = wp.Reference(saved["x3"], np.asarray(saved["bins"]), saved["order_x3"], saved["order_bins"], [])
+        check: dict[str, Any] = {"reference": "saved by a full run"}
+    else:
+        ref, check = _reference(ours)
+    peers: dict[str, list[wp.Run]] = {}
+    missing = []
+    if _available("fipy"):
+        peers["fipy"] = _runs(wp.fipy, FIPY_QUICK if quick else FIPY, repeat)
+    else:
+        missing.append("FiPy")
+    if _available("pde") and not quick:
+        peers["py-pde"] = _runs(wp.pypde, PYPDE, repeat)
+    elif not _available("pde"):
+        missing.append("py-pde")
+    notes: dict[str, Any] = {
+        "reference": {**ref.to_json(), **check}, "load_before": load_before,
+        "load_after": [round(x, 2) for x in os.getloadavg()],
+        "runs": {"repro": [r.to_json(ref) for r in ours]},
+        "not_run": [f"{m} not installed (pip install '.[peers]')" for m in missing]
+        + (["py-pde: not in quick mode (its numba compilation takes minutes per grid)"]
+           if quick and "py-pde" not in missing else []),
+    }
+    if not peers:
+        return [BenchRecord("peers: repro lattice", ours[-1].wall, "s", None, None, "", GOAL,
+                            {**notes, "peers": "not run: " + "; ".join(notes["not_run"])})]
+    records = []
+    for name, runs in peers.items():
+        table = equal_error(ours, runs, ref)
+        theirs_t, ours_t, row = _headline(table)
+        records.append(BenchRecord(f"peers: time at equal L1 error vs {name}", ours_t, "s", theirs_t, theirs_t / ours_t,
+                                   f"{name} at {row['label']} (L1 error {row['error']:.3g})", GOAL,
+                                   {**notes, "runs": {**notes["runs"], name: [r.to_json(ref) for r in runs]},
+                                    "peer": name, "equal_error": table,
+                                    "mass_drift": {"repro": max(r.mass_drift for r in ours),
+                                                   name: max(r.mass_drift for r in runs)},
+                                    "min_over_max0": {"repro": min(r.min_over_max0 for r in ours),
+                                                      name: min(r.min_over_max0 for r in runs)}}))
+    return records

@@ -1,9 +1,15 @@
-"""Run the benchmarks; each figure is reported with its baseline measured in the same run."""
+"""Run the benchmarks; each figure is reported with its baseline measured in the same run.
+
+``--save FILE`` writes the records with the machine facts (:mod:`repro.bench.record`).
+``--compare BASE`` runs the benchmarks (by default those saved in BASE) and flags each ratio that
+fell by more than 20% against BASE; ``--compare BASE NEW`` compares two saved files and runs
+nothing.  A regression prints one line and the exit status is 1."""
 
 from __future__ import annotations
 
 import argparse
 import json
+import sys
 
 from ..errors import ReproInputError
 
@@ -17,6 +23,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--json", action="store_true", help="print a JSON list of records")
     p.add_argument("--quick", action="store_true", help="smaller sizes (for tests)")
     p.add_argument("--list", action="store_true", help="list the benchmarks and exit")
+    p.add_argument("--save", metavar="FILE", help="write the records and the machine facts to FILE (JSON)")
+    p.add_argument("--compare", nargs="+", metavar="FILE", help="BASE [NEW]: flag every ratio that fell by more "
+                   "than 20%% from the saved run BASE to this run (or to the saved run NEW, without running)")
 
 
 def selected(names: list[str], benches: dict) -> list[str]:
@@ -29,21 +38,50 @@ def selected(names: list[str], benches: dict) -> list[str]:
     return list(dict.fromkeys(chosen))
 
 
+def _print(records: list[dict], as_json: bool) -> None:
+    if as_json:
+        print(json.dumps(records, indent=1))
+        return
+    for r in records:
+        ratio = "-" if r["ratio"] is None else f"{r['ratio']:.3g}"
+        base = "-" if r["baseline"] is None else f"{r['baseline']:.4g}"
+        print(f"{r['name']:40s} {r['value']:12.4g} {r['unit']:14s} baseline {base:>10s} ({r['baseline_name']}) "
+              f"ratio {ratio:>8s}  {r['goal']}")
+
+
 def main(args: argparse.Namespace) -> int:
-    from ..bench import load_all
+    from ..bench import load_all, record
 
     benches = load_all()
     if args.list:
         print("\n".join([*benches, *(f"{g} (= {' + '.join(m)})" for g, m in GROUPS.items())]))
         return 0
-    records = []
-    for name in selected(args.names, benches):
-        records += benches[name](quick=args.quick)
-    if args.json:
-        print(json.dumps([r.to_json() for r in records], indent=1))
+    compare = args.compare or []
+    if len(compare) > 2:
+        raise ReproInputError(f"--compare takes BASE or BASE NEW (saved runs); got {len(compare)} files")
+    base = record.read(compare[0]) if compare else None
+    if len(compare) == 2:
+        if args.names or args.save:
+            raise ReproInputError("--compare BASE NEW compares two saved runs; it takes no benchmark names or --save")
+        records = record.read(compare[1])["records"]
     else:
-        for r in records:
-            ratio = "-" if r.ratio is None else f"{r.ratio:.3g}"
-            base = "-" if r.baseline is None else f"{r.baseline:.4g}"
-            print(f"{r.name:40s} {r.value:12.4g} {r.unit:14s} baseline {base:>10s} ({r.baseline_name}) ratio {ratio:>8s}  {r.goal}")
-    return 0
+        names = args.names
+        if base is not None and not names:  # the benchmarks of the saved run
+            names = [n for n in dict.fromkeys(r.get("bench") for r in base["records"]) if n in benches]
+        load_before = record.load()
+        records = []
+        for name in selected(names, benches):
+            records += [{**r.to_json(), "bench": name} for r in benches[name](quick=args.quick)]
+        if args.save:
+            print(f"saved {len(records)} records with the machine facts to {record.save(args.save, records, load_before)}",
+                  file=sys.stderr)
+    _print(records, args.json)
+    if base is None:
+        return 0
+    lines = record.regressions(base["records"], records)
+    missing = record.unmatched(base["records"], records)
+    if missing:
+        print(f"not compared (not in this run): {', '.join(missing)}", file=sys.stderr)
+    print("\n".join(lines) if lines else f"no ratio fell by more than {100 * record.TOLERANCE:.0f}% "
+          f"against {compare[0]}", file=sys.stderr if not lines else sys.stdout)
+    return 1 if lines else 0

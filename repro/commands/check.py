@@ -1,6 +1,8 @@
 """Run the theorem checks and their negative controls; print a table or JSON.
 
-Exits non-zero if any check fails or any negative control is not caught.
+Exits non-zero if any check fails or any negative control is not caught.  ``--jobs N`` runs the
+checks on N processes with the same records as ``--jobs 1`` (``theorems.runner``); a progress
+bar on stderr gives an ETA from the table of measured durations ``theorems/durations.json``.
 """
 
 from __future__ import annotations
@@ -9,8 +11,6 @@ import argparse
 import json
 import os
 import sys
-
-from tqdm import tqdm
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -21,6 +21,19 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--profile", choices=["ci", "thorough"], default=None, help="hypothesis profile (default: ci)")
     p.add_argument("--quick", action="store_true", help="skip the checks marked slow (long refinements)")
     p.add_argument("--list", action="store_true", help="list the registered checks and exit")
+    p.add_argument("--jobs", "-j", type=_jobs, default=1, metavar="N",
+                   help="run the checks on N processes (one numba thread each); same records as --jobs 1")
+    p.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,
+                   help="show a progress bar with an ETA on stderr (default: when stderr is a terminal and not --json)")
+    p.add_argument("--record-durations", action="store_true",
+                   help="rewrite the ETA table theorems/durations.json with the seconds of the checks run")
+
+
+def _jobs(text: str) -> int:
+    """A job count: a whole number >= 1."""
+    if not (text.strip().isdigit() and int(text) >= 1):
+        raise argparse.ArgumentTypeError(f"--jobs must be a whole number >= 1; got {text!r}")
+    return int(text)
 
 
 def _fmt(x) -> str:
@@ -41,17 +54,19 @@ def main(args: argparse.Namespace) -> int:
         os.environ["REPRO_PROFILE"] = args.profile
     from theorems import profiles
 
-    profiles.load(args.profile)
-    from theorems.registry import run_check, select
+    profile = profiles.load(args.profile)
+    from theorems.registry import select
+    from theorems.runner import record_durations, run_pairs
 
     pairs = select(args.labels or None, args.spaces, include_slow=not args.quick)
     if args.list:
         for c, sp in pairs:
             print(f"{c.key:45s} {sp:11s} {c.title}")
         return 0
-    records = []
-    for c, sp in tqdm(pairs, desc="checks", unit="check", disable=args.json or not sys.stderr.isatty()):
-        records.append(run_check(c, sp))
+    show = args.progress if args.progress is not None else (not args.json and sys.stderr.isatty())
+    records = run_pairs(pairs, jobs=args.jobs, profile=profile, progress=show)
+    if args.record_durations:
+        record_durations(records)
     data = [r.to_json() for r in records]
     if out is not None:
         from repro.io import write_json_atomic

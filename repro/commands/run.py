@@ -18,6 +18,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 def main(args: argparse.Namespace) -> int:
     from .. import provenance
     from ..errors import require_count, require_output_dir
+    from ..io import clean_temporaries
     from ..examples import config, run_example
     from ..plotting import save
     from ..section5.registry import of_example
@@ -25,11 +26,13 @@ def main(args: argparse.Namespace) -> int:
     cfg = config(args.example, quick=not args.full)
     seed = require_count("--seed", args.seed, minimum=0)
     out = require_output_dir(args.out)  # before the run: a bad folder must not cost its minutes
+    clean_temporaries(out)
     result = run_example(cfg, seed, progress=sys.stderr.isatty())
     path = result.save(out / "results" / cfg.name / f"seed{seed}.npz")
     prov = provenance.collect(seeds=[seed], config=cfg.to_dict())
     for fig in of_example(cfg.name):
-        save(fig.render([result]), out / "figures" / fig.label, prov)
+        target = out / "figures" / fig.label
+        save(fig.render([result]), target, prov, inputs=provenance.inputs_of([path], target.parent))
     i = result.at(100.0) if cfg.horizon >= 100 else -1
     moving = "" if result.moving is None else f", moving at t = {result.times[i]:g}: {int(result.moving[i])}"
     print(f"{cfg.name}: N = {cfg.n_agents}, L1 at t = {result.times[i]:g}: {result.l1[i]:.3f} "

@@ -14,9 +14,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def main(args: argparse.Namespace) -> int:
-    from ..verify import verify_paths
-
     from .._checkout import require_checkout
+    from ..verify import verify_paths
 
     paths = args.paths
     if not paths:

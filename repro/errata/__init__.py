@@ -7,10 +7,10 @@ Modules of this package (one per area) are imported by :func:`load_all`.
 
 from __future__ import annotations
 
-import importlib
-import pkgutil
 from dataclasses import dataclass
 from typing import Any, Callable
+
+from ..registry import Registry
 
 
 @dataclass(frozen=True)
@@ -24,22 +24,18 @@ class Erratum:
     status: str = "erratum"  # "erratum" or "fine" (a place examined and found correct)
 
 
-ERRATA: dict[str, Erratum] = {}
+ERRATA: Registry[Erratum] = Registry("erratum")
 
 
 def erratum(id: str, *, location: str, title: str, claim: str, finding: str, status: str = "erratum"):
-    def deco(fn: Callable[[], dict[str, Any]]):
-        if id in ERRATA:
-            raise ValueError(f"erratum {id} registered twice")
-        ERRATA[id] = Erratum(id, location, title, " ".join(claim.split()), " ".join(finding.split()), fn, status)
-        return fn
+    """Register the evidence function below as the erratum ``id``."""
 
-    return deco
+    def make(fn: Callable[[], dict[str, Any]]) -> Erratum:
+        return Erratum(id, location, title, " ".join(claim.split()), " ".join(finding.split()), fn, status)
+
+    return ERRATA.entry(id, make)
 
 
 def load_all() -> dict[str, Erratum]:
-    import repro.errata as pkg
-
-    for m in pkgutil.iter_modules(pkg.__path__):
-        importlib.import_module(f"repro.errata.{m.name}")
-    return ERRATA
+    """Every erratum (the modules of this package are imported once)."""
+    return ERRATA.load("repro.errata")

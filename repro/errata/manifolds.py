@@ -20,14 +20,15 @@ def _rng(tag: int) -> np.random.Generator:
          claim="(X_i f)(x) = d/dt f(e^{t B_i} x) defines left-invariant fields with [X1, X2] = -X3.",
          finding="With the operator bracket XY - YX, the displayed fields X_i(x) = B_i x give [X1, X2] = +X3; "
                  "[X1, X2] = -X3 holds for X_i(x) = x B_i, i.e. f(x e^{t B_i}), the left-invariant fields. The "
-                 "span claim holds under both. The package uses the displayed formula (convention 'left').")
+                 "span claim holds under both. The package uses the displayed formula (convention "
+                 "'right-invariant').")
 def so3_bracket_sign() -> dict:
-    left, right = SO3("left"), SO3("right")
-    return {"[X1,X2] under f(e^{tB}x)": f"{left.bracket_sign():+d} X3",
-            "[X1,X2] under f(x e^{tB})": f"{right.bracket_sign():+d} X3",
-            "[X1,X2] symbolic (left), first entries": str(list(left.symbolic_bracket()[:3])),
-            "rank span{X1,X2,[X1,X2]} at 50 random points (min)": int(left.bracket_rank(
-                left.sample_uniform(_rng(1), 50)).min())}
+    right_inv, left_inv = SO3("right-invariant"), SO3("left-invariant")
+    return {"[X1,X2] under f(e^{tB}x)": f"{right_inv.bracket_sign():+d} X3",
+            "[X1,X2] under f(x e^{tB})": f"{left_inv.bracket_sign():+d} X3",
+            "[X1,X2] symbolic (right-invariant), first entries": str(list(right_inv.symbolic_bracket()[:3])),
+            "rank span{X1,X2,[X1,X2]} at 50 random points (min)": int(right_inv.bracket_rank(
+                right_inv.sample_uniform(_rng(1), 50)).min())}
 
 
 @erratum("so3-left-invariant", location="l.962, SO(3) example", title="The fields of f(e^{tB}x) are right-invariant",
@@ -35,12 +36,12 @@ def so3_bracket_sign() -> dict:
          finding="X_i(x) = B_i x satisfies X_i(x g) = X_i(x) g (right-invariant) and not X_i(g x) = g X_i(x); the "
                  "left-invariant fields are x B_i. Both are divergence-free for Haar measure, so nothing else changes.")
 def so3_left_invariant() -> dict:
-    left, right = SO3("left"), SO3("right")
-    return {"f(e^{tB}x): right-translation defect": left.invariance_defect("right"),
-            "f(e^{tB}x): left-translation defect": left.invariance_defect("left"),
-            "f(x e^{tB}): left-translation defect": right.invariance_defect("left"),
-            "skew-adjointness defect (Haar quadrature), left / right": (
-                left.skew_adjointness_defect(_rng(2)), right.skew_adjointness_defect(_rng(3)))}
+    right_inv, left_inv = SO3("right-invariant"), SO3("left-invariant")
+    return {"f(e^{tB}x): right-translation defect": right_inv.invariance_defect("right"),
+            "f(e^{tB}x): left-translation defect": right_inv.invariance_defect("left"),
+            "f(x e^{tB}): left-translation defect": left_inv.invariance_defect("left"),
+            "skew-adjointness defect (Haar quadrature), f(e^{tB}x) / f(x e^{tB})": (
+                right_inv.skew_adjointness_defect(_rng(2)), left_inv.skew_adjointness_defect(_rng(3)))}
 
 
 @erratum("s2-bracket", location="l.1142-1144, S^2 example", title="[X~1, X~2] = X~3 on S^2",
@@ -49,9 +50,8 @@ def so3_left_invariant() -> dict:
          status="fine")
 def s2_bracket() -> dict:
     s = Sphere()
-    X3 = s.symbolic_fields(include_bracket_field=True)[2]
-    return {"[X~1, X~2]": str(list(s.symbolic_bracket())), "X~3": str(list(X3)),
-            "area divergences": [str(d) for d in s.area_divergences()],
+    return {"[X~1, X~2]": str(list(s.symbolic_bracket())), "X~3": str(list(s.bracket_field())),
+            "area divergences": [str(d) for d in s.divergences()],
             "skew-adjointness defect (quadrature)": s.skew_adjointness_defect(_rng(4))}
 
 
@@ -66,8 +66,8 @@ def s2_underactuated() -> dict:
     pts = s.sample_uniform(_rng(5), 2000)
     t = np.linspace(0, 2 * np.pi, 25, endpoint=False)
     circle = np.stack([np.zeros_like(t), np.cos(t), np.sin(t)], axis=1)
-    return {"fraction of 2000 uniform points with rank{X~1,X~2} = 2": float(np.mean(s.field_rank(pts) == 2)),
-            "rank{X~1,X~2} on x1 = 0 (25 points)": sorted(set(int(r) for r in s.field_rank(circle))),
+    return {"fraction of 2000 uniform points with rank{X~1,X~2} = 2": float(np.mean(s.bracket_rank(pts, depth=0) == 2)),
+            "rank{X~1,X~2} on x1 = 0 (25 points)": sorted(set(int(r) for r in s.bracket_rank(circle, depth=0))),
             "rank with the bracket on x1 = 0": sorted(set(int(r) for r in s.bracket_rank(circle))),
             "max | |X~1 x X~2| - |x1| | over the sample": float(np.abs(
                 np.linalg.norm(np.cross(*s.fields(pts)), axis=1) - np.abs(pts[:, 0])).max())}

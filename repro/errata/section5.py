@@ -263,6 +263,6 @@ def skew_adjoint() -> dict:
     amb = []
     for X in so3.symbolic_fields():
         amb.append(str(sp.simplify(sum(sp.diff(X[k], so3.coords[k]) for k in range(9)))))
-    return {"Brockett (Lebesgue)": [str(d) for d in get_space("heisenberg").field_divergences()],
-            "S^2 (area)": [str(d) for d in get_space("sphere").area_divergences()],
+    return {"Brockett (Lebesgue)": [str(d) for d in get_space("heisenberg").divergences()],
+            "S^2 (area)": [str(d) for d in get_space("sphere").divergences()],
             "SO(3) (ambient divergence of A -> B_i A)": amb}

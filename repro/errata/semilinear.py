@@ -186,8 +186,9 @@ def piecewise_lemma() -> dict:
                  "e^{ij} -> 0; C_1 must be proportional to ||a^i - a^j|| in the norm of convergence (L^1 or L^2 in time, "
                  "weighted by ||y||_inf), as the measured differences are.")
 def linfbnd_proof() -> dict:
+    from ..grid.norms import l2, sup_norm
     from ..grid.operator import assemble
-    from ..semilinear.linear_nonauto import PiecewiseConstant, l2, solve_coupled, sup_norm
+    from ..semilinear.linear_nonauto import PiecewiseConstant, solve_coupled
 
     g = _grid(4)
     op = assemble(g)

@@ -4,11 +4,10 @@ The exact operator of eq. (Mainsysan) is
 
     A_a^b phi = sum_i X_i^*(b X_i(a phi)) = -sum_i X_i(b X_i(a phi)),
 
-since every X_i of every space is skew-adjoint for its measure (``field_divergences`` on the
-boxes, ``area_divergences`` on S^2, Haar invariance on SO(3)).  It is computed with sympy from
-the space's own ``symbolic_fields`` in ambient coordinates (R^3 for the boxes and S^2, the nine
-matrix entries for SO(3)): the fields are tangent, so ambient derivatives along them are the
-intrinsic ones.  The truncation error at node i is
+since every X_i of every space is skew-adjoint for its measure (its ``Space.divergences`` are
+zero).  It is computed with sympy from the space's own ``symbolic_fields`` in ambient coordinates
+(R^3 for the boxes and S^2, the nine matrix entries for SO(3)): the fields are tangent, so
+ambient derivatives along them are the intrinsic ones.  The truncation error at node i is
 
     tau_i = (A_h phi_h)_i - (A_a^b phi)(x_i),      phi_h = phi at the nodes,
 
@@ -37,11 +36,11 @@ import sympy as sp
 
 from ..errors import ReproInputError
 from ..lie import apply_field
-from ..particles.ensemble import slope
+from ..numerics import loglog_slope
 from ..spaces.base import Space
 from ..spaces.boxes import CoordinateBox, EuclideanBox, HeisenbergBox
-from ..spaces.so3 import SO3, as_matrices, flatten, haar_rule
-from ..spaces.sphere import Sphere, gauss_sphere_rule
+from ..spaces.so3 import SO3, as_matrices
+from ..spaces.sphere import Sphere
 from .graph import WeightedGraph
 from .norms import l1
 from .operator import assemble
@@ -64,13 +63,6 @@ def exact_form(space: Space, phi: sp.Expr, psi: sp.Expr, a: sp.Expr, b: sp.Expr)
     """The integrand b sum_i X_i(a phi) X_i(a psi) of omega_a^b (eq. Clpgenform1hol)."""
     x = space.coords
     return b * sum(apply_field(X, a * phi, x) * apply_field(X, a * psi, x) for X in space.symbolic_fields())
-
-
-def ambient(space: Space, points: np.ndarray) -> np.ndarray:
-    """Node positions in the coordinates of ``space.coords`` (SO(3): the nine entries, row-major)."""
-    if isinstance(space, SO3):
-        return flatten(as_matrices(points))
-    return np.asarray(points, dtype=np.float64)
 
 
 def _numeric(space: Space, expr: sp.Expr) -> Callable[[np.ndarray], np.ndarray]:
@@ -110,40 +102,21 @@ class Manufactured:
         return self._fns[key]
 
     def exact_omega(self, order: int = 24) -> float:
-        """omega_a^b(phi, psi) by a tensor Gauss rule (boxes) or the product rules of S^2 and SO(3)."""
-        x, w = quadrature(self.space, order)
+        """omega_a^b(phi, psi) by the space's quadrature (``Space.quadrature``)."""
+        x, w = self.space.quadrature(order)
         return float(np.dot(w, self.numeric("form")(x)))
-
-
-def quadrature(space: Space, order: int) -> tuple[np.ndarray, np.ndarray]:
-    """Points (ambient) and weights (summing to the space's volume) of a product Gauss rule."""
-    if isinstance(space, Sphere):
-        x, w = gauss_sphere_rule(order)
-        return x, w * space.volume
-    if isinstance(space, SO3):
-        x, w = haar_rule(order)
-        return x, w * space.volume
-    if isinstance(space, CoordinateBox):
-        z, wz = np.polynomial.legendre.leggauss(order)
-        lo, L = np.asarray(space.lo), space.lengths
-        axes = [lo[k] + (z + 1) * L[k] / 2 for k in range(space.ambient_dim)]
-        wts = [wz * L[k] / 2 for k in range(space.ambient_dim)]
-        X = np.stack([g.ravel() for g in np.meshgrid(*axes, indexing="ij")], axis=1)
-        W = np.prod(np.stack([g.ravel() for g in np.meshgrid(*wts, indexing="ij")], axis=1), axis=1)
-        return X, W
-    raise ReproInputError(f"no quadrature for the space {type(space).__name__}")
 
 
 def truncation_error(graph: WeightedGraph, mms: Manufactured) -> np.ndarray:
     """tau = A_h phi_h - (A_a^b phi)_h at every node (A_h with the arithmetic edge mean of b)."""
-    x = ambient(mms.space, graph.points)
+    x = mms.space.as_coords(graph.points)
     op = assemble(graph, mms.numeric("a")(x), mms.numeric("b")(x))
     return op.apply(mms.numeric("phi")(x)) - mms.numeric("A_phi")(x)
 
 
 def form_error(graph: WeightedGraph, mms: Manufactured, omega: float | None = None) -> float:
     """|omega_h(phi_h, psi_h) - omega_a^b(phi, psi)|, the weak consistency of eq. (Clpgenform1hol)."""
-    x = ambient(mms.space, graph.points)
+    x = mms.space.as_coords(graph.points)
     op = assemble(graph, mms.numeric("a")(x), mms.numeric("b")(x))
     exact = mms.exact_omega() if omega is None else omega
     return abs(op.form(mms.numeric("phi")(x), mms.numeric("psi")(x)) - exact)
@@ -230,7 +203,7 @@ def _so3_classes(graph: WeightedGraph, space: SO3) -> dict[str, np.ndarray]:
     rest (interior, |beta - pi/2| <= pi/4).  beta = arccos A11, gamma = atan2(A12, A13),
     alpha = atan2(A21, -A31)."""
     A = as_matrices(graph.points)
-    if space.convention == "right":
+    if space.convention == "left-invariant":
         A = np.transpose(A, (0, 2, 1))
     db = float(graph.meta["h"])
     beta = np.arccos(np.clip(A[:, 0, 0], -1.0, 1.0))
@@ -297,7 +270,7 @@ class Ladder:
 
     def order(self, cls: str, norm: str = "max") -> float:
         """Least-squares slope of log error against log h (positive: the error decays like h^order)."""
-        return slope(self.h, [e[cls][norm] for e in self.errors])
+        return loglog_slope(self.h, [e[cls][norm] for e in self.errors])
 
     @property
     def classes(self) -> tuple[str, ...]:
@@ -305,7 +278,7 @@ class Ladder:
         return tuple(c for c in CLASSES if all(c in e for e in self.errors))
 
     def form_order(self) -> float:
-        return slope(self.h, self.form)
+        return loglog_slope(self.h, self.form)
 
     def table(self) -> list[dict[str, float | str]]:
         """One row per class: the orders in max and L1 and the finest-level errors."""
@@ -377,5 +350,5 @@ def manufactured(space: Space, zero_flux: bool = True) -> Manufactured:
     return Manufactured(space, g / a, a, b, psi, True, f"{space.name}-zero-flux")
 
 
-__all__ = ["exact_operator", "exact_form", "ambient", "Manufactured", "quadrature", "truncation_error", "form_error",
+__all__ = ["exact_operator", "exact_form", "Manufactured", "truncation_error", "form_error",
            "node_classes", "pole_defect", "class_errors", "Ladder", "ladder", "manufactured", "CLASSES"]

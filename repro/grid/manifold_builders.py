@@ -23,7 +23,7 @@ S^2 (:func:`sphere_grid`)
     phi-edges: the single horizontal field cos(theta) e_phi, whose orbits are the latitude circles
     (not bracket generating: n - 2 rings and 2 isolated caps).
 
-SO(3) (:func:`so3_grid`, ``convention="left"``: X_i(A) = B_i A)
+SO(3) (:func:`so3_grid`, ``convention="right-invariant"``: X_i(A) = B_i A)
     Euler angles A = R1(alpha) R2(beta) R1(gamma) (R1 about e1, R2 about e2): n rows in beta,
     2n columns in gamma, 2n M nodes in alpha.  X3 = d/dalpha (left multiplication by e^{t B3}) is
     the vertical direction; the horizontal orthonormal frame is d/dbeta and Y / sin(beta) with
@@ -40,7 +40,7 @@ SO(3) (:func:`so3_grid`, ``convention="left"``: X_i(A) = B_i A)
       in h = pi/n (nodes 4 n^4).  With a fixed M the grid converges to a wrong operator
       (``"fixed-fibre"``, M = 1: a negative control).
     ``"meridian"`` keeps only the beta-edges (one field: disconnected).
-    For ``convention="right"`` the node matrices are transposed: (e^{tB} A)^T = A^T e^{-tB}, so
+    For ``convention="left-invariant"`` the node matrices are transposed: (e^{tB} A)^T = A^T e^{-tB}, so
     the same graph carries the right-multiplication flows.  Node positions are stored as rotation
     vectors (n, 3) (repro.spaces.so3.as_matrices turns them into matrices).
 """
@@ -93,7 +93,7 @@ def sphere_grid(space: Sphere, n: int, variant: str = "sub-laplacian") -> Weight
     nr = nt - 2
     index = 1 + np.arange(nr * nphi).reshape(nr, nphi)
     north, south = 0, len(pts) - 1
-    scale = 1.0 / space.area * space.volume  # normalized area scales volumes and conductances alike
+    scale = space.volume / space.unnormalized_volume  # normalized area scales volumes and conductances alike
     cap = 2 * math.pi * (1 - math.cos(dth))
     w = np.concatenate([[cap], np.repeat((np.cos(tf[1:-2]) - np.cos(tf[2:-1])) * dph, nphi), [cap]]) * scale
 
@@ -172,7 +172,7 @@ def so3_grid(space: SO3, n: int, M: int | None = None, variant: str = "sub-lapla
     N = A.shape[0]
     index = np.arange(N).reshape(nb, ng, na)
     w = np.repeat(lay["cell"], ng * na)
-    left = SO3("left")
+    right_invariant = SO3("right-invariant")
     flatA = flatten(A)
 
     rows, cols, vals = [], [], []
@@ -180,7 +180,7 @@ def so3_grid(space: SO3, n: int, M: int | None = None, variant: str = "sub-lapla
     src = index[:-1].ravel()
     dst = index[1:].ravel()
     c = np.stack([np.sin(Ak[:-1]).ravel(), np.cos(Ak[:-1]).ravel()], axis=1) * lay["db"]
-    err = _check_landing("SO(3) beta-edges", left.flow(flatA[src], c), flatA[dst])
+    err = _check_landing("SO(3) beta-edges", right_invariant.flow(flatA[src], c), flatA[dst])
     cond = np.repeat(lay["face"], ng * na)
     rows += [src, dst]
     cols += [dst, src]
@@ -209,7 +209,7 @@ def so3_grid(space: SO3, n: int, M: int | None = None, variant: str = "sub-lapla
         vals += yv + yv
     C = _symmetric(N, rows, cols, vals)
     # node positions as rotation vectors (so3.as_matrices reads them back); see repro.spaces.so3
-    pts = log_rotation(A if space.convention == "left" else np.transpose(A, (0, 2, 1)))
+    pts = log_rotation(A if space.convention == "right-invariant" else np.transpose(A, (0, 2, 1)))
     return WeightedGraph(w, pts, C, name=f"so3-{variant}-n{n}-M{lay['M']}",
                          meta={"h": lay["db"], "rows": nb, "columns": ng, "fibre": na, "M": lay["M"],
                                "variant": variant, "kind": "so3", "convention": space.convention,

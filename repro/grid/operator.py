@@ -26,6 +26,7 @@ import scipy.sparse as sps
 
 from ..errors import require_choice
 from .graph import WeightedGraph
+from .norms import inner_a, l2a
 
 Mean = Literal["arithmetic", "geometric", "harmonic"]
 
@@ -91,12 +92,12 @@ class GeneratorA:
         return float(np.dot(U.data, (au[U.row] - au[U.col]) * (av[U.row] - av[U.col])))
 
     def inner(self, u: np.ndarray, v: np.ndarray) -> float:
-        """<u, v>_a."""
-        return float(np.dot(self.graph.w * self.a, u * v))
+        """<u, v>_a (``repro.grid.norms.inner_a``)."""
+        return inner_a(self.graph, self.a, u, v)
 
     def norm(self, u: np.ndarray) -> float:
-        """||u||_a."""
-        return float(np.sqrt(max(self.inner(u, u), 0.0)))
+        """||u||_a (``repro.grid.norms.l2a``)."""
+        return l2a(self.graph, self.a, u)
 
     @cached_property
     def equilibrium(self) -> np.ndarray:

@@ -368,11 +368,5 @@ def chi2_test(counts: np.ndarray, p: np.ndarray, min_expected: float = 5.0) -> C
     return Chi2(stat, dof, float(sps_stats.chi2.sf(stat, dof)), ng)
 
 
-def slope(x, y) -> float:
-    """Least-squares slope of log y against log x."""
-    x, y = np.log(np.asarray(x, float)), np.log(np.asarray(y, float))
-    return float(np.polyfit(x, y, 1)[0])
-
-
 __all__ = ["GridCells", "SphereCells", "regular_cells", "cell_masses", "ball_box_volume", "l1_distance", "binomial_mad",
-           "sampling_floor", "Floor", "chi2_test", "Chi2", "slope", "progress_bar"]
+           "sampling_floor", "Floor", "chi2_test", "Chi2", "progress_bar"]

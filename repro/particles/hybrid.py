@@ -34,12 +34,14 @@ import numpy as np
 
 from ..errors import ReproInputError, as_float_array, require_choice, require_positive_scalar
 from ..semilinear.reactions import Reaction
-from ..spaces import Space, Sphere
+from ..spaces import Space
+from ..timegrid import time_grid, whole_steps
+from .codes import EUCLIDEAN, HEISENBERG, STEPPERS, stepper
 from .ensemble import progress_bar
 from .kde import BumpKDE
 from .reflection import REFLECTIONS, velocity
 from .rng import Streams, chunk_bounds
-from .sde import displace, rotate_point, space_code
+from .sde import displace, rotate_point
 from .threads import threads_for
 
 DENSITY_FROM = ("stopped", "all")
@@ -105,7 +107,7 @@ def _hybrid_step(space, mode, D, dt, X, moving, alive, q, lo, hi, gens, bounds, 
         xp = np.empty(d)
         W = np.empty(d)
         tmp = np.empty(d)
-        c = np.empty(2 if space >= 1 else d)
+        c = np.empty(d if space == EUCLIDEAN else 2)
         R = np.empty((3, 3))
         st = np.zeros(3, np.int64)
         stops = 0
@@ -126,7 +128,7 @@ def _hybrid_step(space, mode, D, dt, X, moving, alive, q, lo, hi, gens, bounds, 
                 x[k] = X[a, k]
             for i in range(c.shape[0]):
                 c[i] = sq * rng.standard_normal()
-            if space <= 1:
+            if space == EUCLIDEAN or space == HEISENBERG:
                 velocity(space, x, c, W)
                 if displace(space, mode, x, W, lo, hi, tmp, st):
                     alive[a] = False
@@ -171,13 +173,14 @@ def simulate_hybrid(space: Space, yd, x0, moving0, times, config: HybridConfig, 
     values for the space's reference measure (Lebesgue on the boxes; on S^2 the area or the
     normalized area, as ``space.volume`` says).
     """
-    code = space_code(space)
-    if code not in (0, 1, 2):
-        raise ReproInputError(f"the switching diffusion runs on the boxes and on S^2; got {space.name!r}")
-    geometry = "sphere" if isinstance(space, Sphere) else "euclidean"
-    # rho~ is a density for the space's reference measure: the kernel is normalized for the area, so on
-    # the sphere with the normalized area (total 1) it is scaled by 4 pi / |S^2|
-    scale = 4.0 * np.pi / space.volume if geometry == "sphere" else 1.0
+    step = stepper(space)
+    if step.kde is None or step.family not in ("box", "rotation"):
+        runs_on = sorted(c for c, s in STEPPERS.items() if s.kde is not None)
+        raise ReproInputError(f"the switching diffusion runs on {', '.join(runs_on)}; got {space.name!r}")
+    geometry = step.kde
+    # rho~ is a density for the space's reference measure: the kernel is normalized for the unnormalized
+    # measure (the area on S^2), so it is scaled by 4 pi / |S^2| on the sphere (by 1 on the boxes)
+    scale = space.unnormalized_volume / space.volume
     d = space.ambient_dim
     if d != 3:
         raise ReproInputError(f"the kernel estimate works in 3 coordinates; the space has {d}")
@@ -189,17 +192,10 @@ def simulate_hybrid(space: Space, yd, x0, moving0, times, config: HybridConfig, 
     moving = np.array(moving0, dtype=np.bool_).reshape(-1)
     if moving.shape != (len(X),):
         raise ReproInputError(f"initial states must have one entry per agent; got shape {moving.shape}")
-    ts = np.atleast_1d(as_float_array("snapshot times", times))
-    if ts.ndim != 1 or ts.size == 0 or ts[0] < 0 or np.any(np.diff(ts) < 0):
-        raise ReproInputError("snapshot times must be a non-empty nondecreasing list of times >= 0")
-    steps = []
-    for t in ts:
-        n = int(round(t / config.dt))
-        if abs(n * config.dt - t) > 1e-9 * max(1.0, t):
-            raise ReproInputError(f"snapshot time {t:g} is not a whole number of steps dt = {config.dt:g}")
-        steps.append(n)
+    ts = time_grid(times, "snapshot times", strict=False)
+    steps = whole_steps(ts, config.dt)
     yd_at = _target(yd, X)
-    if geometry == "euclidean":
+    if step.family == "box":
         lo, hi = np.asarray(space.lo, float), np.asarray(space.hi, float)
     else:
         lo = hi = np.zeros(3)
@@ -229,7 +225,7 @@ def simulate_hybrid(space: Space, yd, x0, moving0, times, config: HybridConfig, 
                 if not np.all(np.isfinite(q)) or q.min() < 0:
                     raise ReproInputError("the switching rates r_i(rho~ - y^d) must be finite and >= 0")
                 with threads_for(N):
-                    _hybrid_step(code, mode, config.D, config.dt, X, moving, alive,
+                    _hybrid_step(step.kernel, mode, config.D, config.dt, X, moving, alive,
                                  np.ascontiguousarray(q, dtype=np.float64), lo, hi, gens, bounds, flips, stats)
                 switches[done] = flips.sum(axis=0)
                 yd_at = np.where(moving, _target(yd, X), yd_at) if moving.any() else yd_at

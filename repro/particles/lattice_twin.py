@@ -32,6 +32,7 @@ import scipy.sparse as sps
 
 from ..errors import ReproInputError, as_float_array, require_choice, require_count, require_density
 from ..grid.operator import GeneratorA
+from ..timegrid import time_grid
 from .ensemble import progress_bar
 from .rng import Streams, chunk_bounds
 
@@ -129,10 +130,7 @@ def _initial_nodes(rng: np.random.Generator, P: np.ndarray, n: int) -> np.ndarra
 
 
 def _times(times) -> np.ndarray:
-    ts = np.atleast_1d(as_float_array("snapshot times", times))
-    if ts.ndim != 1 or ts.size == 0 or ts[0] < 0 or np.any(np.diff(ts) < 0):
-        raise ReproInputError("snapshot times must be a non-empty nondecreasing list of times >= 0")
-    return ts
+    return time_grid(times, "snapshot times", strict=False)
 
 
 def linear_twin(op: GeneratorA, y0, times, n_agents: int, streams: Streams | None = None, rates: str = "exact",

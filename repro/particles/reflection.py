@@ -33,8 +33,9 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
+from .codes import HEISENBERG
+
 REFLECTIONS = {"conormal": 0, "normal": 1, "tilted": 2}
-SPACE_CODES = {"euclidean": 0, "heisenberg": 1}
 MAX_REFLECTIONS = 4096
 TILT = 0.5
 
@@ -42,7 +43,7 @@ TILT = 0.5
 @nb.njit(cache=True, inline="always")
 def velocity(space, x, c, W):
     """W = sum_i c_i X_i(x): the (constant) velocity of the exact flow of sum_i c_i X_i."""
-    if space == 1:
+    if space == HEISENBERG:
         W[0] = c[0]
         W[1] = c[1]
         W[2] = x[0] * c[1] - x[1] * c[0]
@@ -73,7 +74,7 @@ def mirror(space, mode, x, k, W):
             for j in range(d):
                 W[j] *= r
         return
-    if space == 1:
+    if space == HEISENBERG:
         # columns of D = [[1, 0, -x2], [0, 1, x1], [-x2, x1, x1^2 + x2^2]] (x = (x1, x2, x3))
         if k == 0:
             g0, g1, g2 = 1.0, 0.0, -x[1]
@@ -182,5 +183,5 @@ def absorbed(x, W, rem, lo, hi, tmp):
     return not inside(tmp, lo, hi)
 
 
-__all__ = ["REFLECTIONS", "SPACE_CODES", "MAX_REFLECTIONS", "velocity", "mirror", "advance", "first_face",
+__all__ = ["REFLECTIONS", "MAX_REFLECTIONS", "velocity", "mirror", "advance", "first_face",
            "land_on_face", "clip", "inside", "absorbed"]

@@ -27,8 +27,10 @@ x_3 += x_1 c_2 - x_2 c_1 with the old x_1, x_2), reflected at the faces by
 **S^2 and SO(3)** (``repro.spaces.sphere``, ``repro.spaces.so3``): the exact flow of
 v* (c_1 X_1 + c_2 X_2) is multiplication by exp(v* (c_1 B_1 + c_2 B_2)), the rotation by the
 angle v* |c| about v* (c_1 e_3 + c_2 e_2) (Rodrigues formula); points of S^2 are rotated
-(x -> R x), rotations of SO(3) are multiplied on the left (A -> R A, the paper's formula,
-``convention="left"``) or on the right (A -> A R).  There is no boundary.  The same schemes
+(x -> R x), rotations of SO(3) are multiplied on the left (A -> R A, the paper's formula: the
+right-invariant fields, ``convention="right-invariant"``) or on the right (A -> A R, the
+left-invariant fields).  The stepper is chosen by the space's named code
+(``Space.code`` -> ``repro.particles.codes.STEPPERS``).  There is no boundary.  The same schemes
 apply (the rotation is exact, so only v* matters); ``"exact"`` is for the boxes only.
 
 The time loop runs inside one compiled call per block of steps; agents are split into chunks
@@ -43,10 +45,12 @@ import numba as nb
 import numpy as np
 
 from ..errors import ReproInputError, as_float_array, require_choice, require_positive_scalar
-from ..spaces import SO3, EuclideanBox, HeisenbergBox, Space, Sphere
+from ..spaces import Space
+from ..timegrid import time_grid, whole_steps
+from .codes import EUCLIDEAN, HEISENBERG, SO3_RIGHT_INVARIANT, SPHERE, Stepper, stepper
 from .coefficients import (KIND_BALLS, KIND_CONSTANT, compile_target, dv_df, f3, f_gradient, f_value,
                            law_code, u_factor, v_of_f, ball_index)
-from .reflection import (MAX_REFLECTIONS, REFLECTIONS, SPACE_CODES, absorbed, advance, clip, first_face, inside,
+from .reflection import (MAX_REFLECTIONS, REFLECTIONS, absorbed, advance, clip, first_face, inside,
                          land_on_face, mirror, velocity)
 from .rng import Streams, chunk_bounds
 from .threads import threads_for
@@ -90,21 +94,9 @@ class SDERun:
         return self.positions.shape[1]
 
 
-#: manifold codes of the rotation stepper
-MANIFOLD_CODES = {"sphere": 2, "so3-left": 3, "so3-right": 4}
-
-
 def space_code(space: Space) -> int:
-    if isinstance(space, HeisenbergBox):
-        return SPACE_CODES["heisenberg"]
-    if isinstance(space, EuclideanBox):
-        return SPACE_CODES["euclidean"]
-    if isinstance(space, Sphere):
-        return MANIFOLD_CODES["sphere"]
-    if isinstance(space, SO3):
-        return MANIFOLD_CODES["so3-" + space.convention]
-    raise ReproInputError(f"no particle stepper for the space {space.name!r}; "
-                          "there are steppers for 'euclidean', 'heisenberg', 'sphere' and 'so3'")
+    """The compiled kernels' constant of the stepper of ``space.code`` (``repro.particles.codes``)."""
+    return stepper(space).kernel
 
 
 # ------------------------------------------------------------------ compiled step ----
@@ -112,7 +104,7 @@ def space_code(space: Space) -> int:
 @nb.njit(cache=True, inline="always")
 def field_dot(space, x, i, g):
     """X_i(x) . g."""
-    if space == 1:
+    if space == HEISENBERG:
         if i == 0:
             return g[0] - x[1] * g[2]
         return g[1] + x[0] * g[2]
@@ -301,7 +293,7 @@ def displace(space, mode, x, W, lo, hi, tmp, stats):
 def _run_box(space, mode, scheme, law, D, dt, nsteps, X, alive, region, lo, hi, kind, params, ctr, lut, gens, bounds,
              stats, nfields, fast_paths):
     N, d = X.shape
-    m = 2 if space == 1 else d
+    m = 2 if space == HEISENBERG else d
     sq = np.sqrt(2.0 * dt)
     # the common case runs on scalars: law b = a, a Heun / midpoint / Ito step, a reflecting box
     fast = fast_paths and law == 0 and (scheme == 0 or scheme == 1 or scheme == 4) and mode != 3 and nfields >= m
@@ -330,11 +322,11 @@ def _run_box(space, mode, scheme, law, D, dt, nsteps, X, alive, region, lo, hi, 
                     x2 = X[a, 2]
                     g0 = rng.standard_normal()
                     g1 = rng.standard_normal()
-                    g2 = rng.standard_normal() if space == 0 else 0.0
+                    g2 = rng.standard_normal() if space == EUCLIDEAN else 0.0
                     v = v_of_f(0, D, f3(kind, params, ctr, lut, x0, x1, x2)) if kind != 0 else D
                     if scheme != 4 and kind != 0:
                         s = h * v * sq
-                        if space == 1:
+                        if space == HEISENBERG:
                             p0 = x0 + s * g0
                             p1 = x1 + s * g1
                             p2 = x2 + s * (x0 * g1 - x1 * g0)
@@ -359,7 +351,7 @@ def _run_box(space, mode, scheme, law, D, dt, nsteps, X, alive, region, lo, hi, 
                     s = v * sq
                     w0 = s * g0
                     w1 = s * g1
-                    w2 = s * (x0 * g1 - x1 * g0) if space == 1 else s * g2
+                    w2 = s * (x0 * g1 - x1 * g0) if space == HEISENBERG else s * g2
                     y0 = x0 + w0
                     y1 = x1 + w1
                     y2 = x2 + w2
@@ -451,10 +443,10 @@ def rodrigues(w0, w1, w2, R):
 def rotate_point(space, c, x, R, out):
     """out = exp(c_1 B_1 + c_2 B_2) applied to x (S^2: R x; SO(3): R A or A R)."""
     rodrigues(0.0, c[1], c[0], R)  # c_1 B_1 + c_2 B_2 = [c_1 e_3 + c_2 e_2]_x
-    if space == 2:
+    if space == SPHERE:
         for i in range(3):
             out[i] = R[i, 0] * x[0] + R[i, 1] * x[1] + R[i, 2] * x[2]
-    elif space == 3:
+    elif space == SO3_RIGHT_INVARIANT:
         for i in range(3):
             for j in range(3):
                 out[3 * i + j] = R[i, 0] * x[j] + R[i, 1] * x[3 + j] + R[i, 2] * x[6 + j]
@@ -469,13 +461,13 @@ def manifold_field_dot(space, x, i, g):
     """X_i(x) . g for X_1 = B_1 x, X_2 = B_2 x (S^2) or B_i A / A B_i (SO(3), flat rows)."""
     # B1 = [e3]_x, B2 = [e2]_x as (row, col, value) triples
     s = 0.0
-    if space == 2:
+    if space == SPHERE:
         if i == 0:  # B1 x = (-x2, x1, 0)
             return -x[1] * g[0] + x[0] * g[1]
         return x[2] * g[0] - x[0] * g[2]  # B2 x = (x3, 0, -x1)
     for r in range(3):
         for col in range(3):
-            if space == 3:  # (B A)_{r col} = sum_k B[r,k] A[k,col]
+            if space == SO3_RIGHT_INVARIANT:  # (B A)_{r col} = sum_k B[r,k] A[k,col]
                 if i == 0:
                     v = -x[3 + col] if r == 0 else (x[col] if r == 1 else 0.0)
                 else:
@@ -520,7 +512,7 @@ def step_manifold(scheme, space, law, D, dt, x, xi, c, xp, grad, R, kind, params
         for i in range(2):
             c[i] += dt * v0 * dvf * manifold_field_dot(space, x, i, grad)
     rotate_point(space, c, x, R, xp)
-    if space == 2:  # keep |x| = 1 to rounding
+    if space == SPHERE:  # keep |x| = 1 to rounding
         nrm = np.sqrt(xp[0] * xp[0] + xp[1] * xp[1] + xp[2] * xp[2])
         for k in range(3):
             xp[k] /= nrm
@@ -548,23 +540,18 @@ def _run_manifold(space, scheme, law, D, dt, nsteps, X, kind, params, ctr, lut, 
                     X[a, k] = xp[k]
 
 
-def _steps(name: str, t: float, dt: float) -> int:
-    n = int(round(t / dt))
-    if n < 0 or abs(n * dt - t) > 1e-9 * max(1.0, abs(t)):
-        raise ReproInputError(f"{name} = {t:g} is not a whole number of steps dt = {dt:g}")
-    return n
-
-
-def _advance_block(boxed, code, mode, scheme, law, config, n, X, alive, region, lo, hi, tgt, gens, bounds, stats,
+def _advance_block(step: Stepper, mode, scheme, law, config, n, X, alive, region, lo, hi, tgt, gens, bounds, stats,
                    fast_paths):
-    """n steps of every agent (one compiled call)."""
+    """n steps of every agent (one compiled call of the stepper's family)."""
     nf = 1 if config.fields == "first" else 1 << 20
-    if boxed:
-        _run_box(code, mode, scheme, law, config.D, config.dt, n, X, alive, region, lo, hi, tgt.kind, tgt.params,
+    if step.family == "box":
+        _run_box(step.kernel, mode, scheme, law, config.D, config.dt, n, X, alive, region, lo, hi, tgt.kind, tgt.params,
                  tgt.centers, tgt.lut, gens, bounds, stats, nf, fast_paths)
+    elif step.run is None:
+        _run_manifold(step.kernel, scheme, law, config.D, config.dt, n, X, tgt.kind, tgt.params, tgt.centers, tgt.lut,
+                      gens, bounds, nf)
     else:
-        _run_manifold(code, scheme, law, config.D, config.dt, n, X, tgt.kind, tgt.params, tgt.centers, tgt.lut, gens,
-                      bounds, nf)
+        step.run(scheme, law, config.D, config.dt, n, X, tgt.kind, tgt.params, tgt.centers, tgt.lut, gens, bounds, nf)
 
 
 def simulate(space: Space, x0, times, config: SDEConfig, target=None, streams: Streams | None = None,
@@ -578,8 +565,8 @@ def simulate(space: Space, x0, times, config: SDEConfig, target=None, streams: S
     """
     from .ensemble import progress_bar
 
-    code = space_code(space)
-    boxed = code in (0, 1)
+    step = stepper(space)
+    boxed = step.family == "box"
     X = as_float_array("initial positions", x0)
     d = space.ambient_dim
     if X.ndim != 2 or X.shape[1] != d or X.shape[0] < 1:
@@ -603,10 +590,8 @@ def simulate(space: Space, x0, times, config: SDEConfig, target=None, streams: S
     scheme = SCHEMES[config.scheme]
     if scheme == SCHEMES["exact"] and (not boxed or tgt.kind not in (KIND_CONSTANT, KIND_BALLS) or law != 0):
         raise ReproInputError("scheme 'exact' needs a box, a piecewise-constant target (uniform or balls) and law 'diffusion'")
-    times = np.atleast_1d(as_float_array("snapshot times", times))
-    if times.ndim != 1 or np.any(np.diff(times) < 0) or times.size == 0 or times[0] < 0:
-        raise ReproInputError("snapshot times must be a non-empty nondecreasing list of times >= 0")
-    steps = [_steps("snapshot time", t, config.dt) for t in times]
+    times = time_grid(times, "snapshot times", strict=False)
+    steps = whole_steps(times, config.dt)
     streams = streams or Streams(0, ("sde",))
     X = np.ascontiguousarray(X.copy())
     N = X.shape[0]
@@ -626,7 +611,7 @@ def simulate(space: Space, x0, times, config: SDEConfig, target=None, streams: S
             while done < target_step:
                 n = min(block, target_step - done)
                 with threads_for(n * N):
-                    _advance_block(boxed, code, mode, scheme, law, config, n, X, alive, region, lo, hi, tgt, gens, bounds,
+                    _advance_block(step, mode, scheme, law, config, n, X, alive, region, lo, hi, tgt, gens, bounds,
                                    stats, bool(fast_paths))
                 done += n
                 bar.update(n * N)
@@ -638,5 +623,5 @@ def simulate(space: Space, x0, times, config: SDEConfig, target=None, streams: S
                    "agent_steps": int(total * N), "target": tgt.name})
 
 
-__all__ = ["SDEConfig", "SDERun", "SCHEMES", "BOUNDARIES", "MANIFOLD_CODES", "simulate", "step_box", "step_exact",
+__all__ = ["SDEConfig", "SDERun", "SCHEMES", "BOUNDARIES", "simulate", "step_box", "step_exact",
            "displace", "space_code", "field_dot", "rodrigues", "rotate_point", "manifold_field_dot", "step_manifold"]

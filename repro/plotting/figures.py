@@ -17,7 +17,7 @@ from __future__ import annotations
 import json
 from typing import Any, Callable, Iterable, Sequence
 
-import matplotlib.pyplot as plt
+import matplotlib
 import numpy as np
 from matplotlib.cm import ScalarMappable
 from matplotlib.colors import Normalize
@@ -25,6 +25,7 @@ from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.ticker import FuncFormatter, NullFormatter
 
+from . import figure as new_figure
 from . import style
 from .. import provenance as prov
 from ..errors import ReproInputError, as_float_array
@@ -274,7 +275,7 @@ def _brockett_snapshots(result: ExampleResult, figure: str, times, interacting: 
     idx = _panel_indices(result, times, figure)
     N = _n_agents(result)
     size = _marker_size(N)
-    fig = plt.figure(figsize=(PANEL * len(idx), PANEL + 0.3))
+    fig = new_figure(figsize=(PANEL * len(idx), PANEL + 0.3))
     for k, i in enumerate(idx):
         ax = _axes3d(fig, len(idx), k)
         _box_panel(ax, BOX.lo, BOX.hi)
@@ -328,9 +329,9 @@ def _sphere_snapshots(result: ExampleResult, figure: str, times, points: Callabl
     idx = _panel_indices(result, times, figure)
     N = _n_agents(result)
     size = float(np.clip(4000.0 / max(N, 1), 1.2, 4.0))
-    cmap = plt.get_cmap("viridis")
+    cmap = matplotlib.colormaps["viridis"]
     norm = Normalize(*vrange)
-    fig = plt.figure(figsize=(PANEL * len(idx) + 0.7, PANEL + 0.3))
+    fig = new_figure(figsize=(PANEL * len(idx) + 0.7, PANEL + 0.3))
     axes = []
     for k, i in enumerate(idx):
         ax = _axes3d(fig, len(idx), k, zoom=1.45)
@@ -477,7 +478,8 @@ def l1nonin(results: ExampleResult | Sequence[ExampleResult],
         if gl.size and gl.min() < 0:
             raise ReproInputError(f"l1nonin grid L1 must be >= 0 (a distance); its minimum is {gl.min():.6g}")
     with style():
-        fig, ax = plt.subplots(figsize=(5.0, 3.4))
+        fig = new_figure(figsize=(5.0, 3.4))
+        ax = fig.subplots()
         _l1_axes(ax, rs, f"agents, {_seeds(rs)}")
         if grid is not None:
             ax.plot(gt, np.where(gl > 0, gl, np.nan), color=BLUE, linestyle="-.", label="grid solution of the PDE",
@@ -497,7 +499,8 @@ def l1inin(results: ExampleResult | Sequence[ExampleResult]) -> Figure:
     rs = _require_results(results, "l1inin", INTERACTING)
     N = _n_agents(rs[0])
     with style():
-        fig, (ax, bx) = plt.subplots(1, 2, figsize=(9.0, 3.3))
+        fig = new_figure(figsize=(9.0, 3.3))
+        ax, bx = fig.subplots(1, 2)
         _l1_axes(ax, rs, f"motionless agents, {_seeds(rs)}")
         ax.set_ylabel(f"$L^1$ distance to $y^d$ ({_estimator(rs[0])})")
         ax.set_title("motionless agents (counted out of $N$) against $y^d$")
@@ -564,8 +567,9 @@ def parameter_study(frame, x: str, y: str, hue: str | None = None, logx: bool = 
         (h, np.asarray(frame[hue] == h)) for h in sorted(frame[hue].unique(), key=lambda v: (str(type(v)), v))]
     finite = np.isfinite(ys)
     with style():
-        fig, ax = plt.subplots(figsize=(5.0, 3.4))
-        colors = plt.get_cmap("viridis")(np.linspace(0.0, 0.85, max(len(groups), 1)))
+        fig = new_figure(figsize=(5.0, 3.4))
+        ax = fig.subplots()
+        colors = matplotlib.colormaps["viridis"](np.linspace(0.0, 0.85, max(len(groups), 1)))
         ux_all = np.unique(xs)
         span = np.diff(np.log(ux_all) if logx else ux_all).min() if ux_all.size > 1 else 1.0
         for g, ((h, sel), color) in enumerate(zip(groups, colors if hue is not None else ["k"])):
@@ -637,10 +641,11 @@ def convergence(frame) -> Figure:
     data = frame.assign(_h=h, _e=err)
     spaces = list(dict.fromkeys(slopes["space"]))
     with style():
-        fig, axes = plt.subplots(1, len(spaces), figsize=(PANEL * len(spaces) + 0.6, 3.3), squeeze=False)
+        fig = new_figure(figsize=(PANEL * len(spaces) + 0.6, 3.3))
+        axes = fig.subplots(1, len(spaces), squeeze=False)
         for ax, space in zip(axes[0], spaces):
             sub = slopes[slopes["space"] == space]
-            colors = plt.get_cmap("viridis")(np.linspace(0.0, 0.85, len(sub)))
+            colors = matplotlib.colormaps["viridis"](np.linspace(0.0, 0.85, len(sub)))
             dropped = 0
             for color, row in zip(colors, sub.itertuples()):
                 d = data[(data["space"] == space) & (data["eigen_index"] == row.eigen_index)].sort_values("_h")

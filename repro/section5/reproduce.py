@@ -36,7 +36,7 @@ from ..errors import ReproInputError, require_output_dir
 from ..examples.config import ExampleConfig, parameter_table
 from ..examples.results import ExampleResult
 from ..fingerprint import fingerprint
-from ..io import clean_temporaries, sha256_bytes, write_json_atomic
+from ..io import clean_temporaries, sha256_bytes
 from ..sweep.cache import TaskCache
 from ..sweep.keys import TaskSpec
 from ..sweep.runner import RunOptions, run_tasks
@@ -135,7 +135,7 @@ def _figure_bytes(fig, fmt: str) -> bytes:
 
 def _draw(path: Path, make, record: dict[str, Any], inputs: list[dict[str, Any]]) -> list[str]:
     """Draw a figure (PNG and PDF) unless both are up to date; the relative paths written."""
-    import matplotlib.pyplot as plt
+    from ..plotting import close
 
     targets = [path.with_suffix(".png"), path.with_suffix(".pdf")]
     if not all(_up_to_date(t, inputs, record["config_key"]) for t in targets):
@@ -144,7 +144,7 @@ def _draw(path: Path, make, record: dict[str, Any], inputs: list[dict[str, Any]]
             for t in targets:
                 _put(t, _figure_bytes(fig, t.suffix[1:]), record, inputs)
         finally:
-            plt.close(fig)
+            close(fig)
     return targets
 
 

@@ -3,9 +3,10 @@
 The task's parameters are the example's whole configuration (canonical JSON) and the seed; its
 version carries the fingerprint of the code a run can reach (:func:`code_fingerprint`, the
 import closure of this module), so its key covers everything that changes the result: mode, N,
-seeds, every configuration value, and the code.  A result of another mode, configuration or code is never reused.  The run's random
-streams are keyed by (example, seed) as in ``repro run``, not by the task key, so a cached run
-and a fresh ``repro run`` of the same seed agree.
+seeds, every configuration value, and the code.  A result of another mode, configuration or
+code is never reused.  The run's random streams are keyed by (example, seed) as in
+``repro run``, not by the task key, so a cached run and a fresh ``repro run`` of the same seed
+agree.
 
 The task returns the run's :class:`~repro.examples.results.ExampleResult` as NPZ bytes (the
 cache keeps them as ``tasks/<key>.npz`` with their hash) and, as outputs, the figures that a

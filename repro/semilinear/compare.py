@@ -27,6 +27,7 @@ from ..grid.norms import l1
 from ..grid.operator import assemble
 from ..spaces import get_space
 from ..targets import UnionTarget
+from ..timegrid import time_grid
 from .model import ClosedLoop
 from .reactions import PaperLinear
 from .solver import solve
@@ -56,9 +57,7 @@ class ComparisonConfig:
         require_positive_scalar("dt", self.dt)
         if not self.floors or min(self.floors) <= 0:
             raise ReproInputError("floors must be a non-empty list of positive numbers")
-        ts = np.asarray(self.times, dtype=float)
-        if ts.size == 0 or ts[0] < 0 or np.any(np.diff(ts) <= 0):
-            raise ReproInputError("times must be increasing and >= 0")
+        time_grid(self.times, "times", strict=True)
 
 
 def _linear_run(graph, f: np.ndarray, law: str, y0: np.ndarray, times: np.ndarray) -> np.ndarray:

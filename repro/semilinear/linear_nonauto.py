@@ -26,9 +26,10 @@ import numpy as np
 import scipy.sparse as sps
 
 from ..errors import ReproInputError, as_float_array, require_choice, require_count, require_positive_scalar
-from ..grid.graph import WeightedGraph
+from ..grid.norms import sup_norm
 from ..grid.operator import GeneratorA
 from ..grid.stepping import exp_step
+from ..timegrid import time_grid
 from .model import ClosedLoop
 
 METHODS = ("uniformization", "expm_multiply")
@@ -43,10 +44,8 @@ class PiecewiseConstant:
     nonnegative: bool = True
 
     def __post_init__(self) -> None:
-        k = as_float_array("knots", self.knots)
+        k = time_grid(self.knots, "knots", strict=True, start=0.0, min_size=2)
         v = as_float_array("piecewise values", self.values)
-        if k.ndim != 1 or k.size < 2 or k[0] != 0.0 or np.any(np.diff(k) <= 0):
-            raise ReproInputError("knots must be an increasing array starting at 0 with at least two entries")
         if v.ndim != 2 or v.shape[0] != k.size - 1:
             raise ReproInputError(f"values must have shape ({k.size - 1}, n); got {v.shape}")
         if self.nonnegative and v.min() < 0:
@@ -135,11 +134,8 @@ def _breaks(knots: np.ndarray, times: np.ndarray) -> np.ndarray:
     return np.unique(np.concatenate([knots[knots <= times[-1]], times]))
 
 
-def _times(times) -> np.ndarray:
-    ts = np.atleast_1d(as_float_array("times", times))
-    if ts.ndim != 1 or np.any(np.diff(ts) <= 0):
-        raise ReproInputError("times must be an increasing array")
-    return ts
+def _times(times, name: str = "times", **rules) -> np.ndarray:
+    return time_grid(times, name, strict=True, nonnegative=False, **rules)
 
 
 def solve_coupled(op: GeneratorA, a1: PiecewiseConstant, a2: PiecewiseConstant, y1_0, y2_0, times,
@@ -186,17 +182,6 @@ def solve_forced(op: GeneratorA, a: PiecewiseConstant, f: PiecewiseConstant, y0,
     return np.array(out)
 
 
-def l2(graph: WeightedGraph, u: np.ndarray) -> float:
-    """||u||_2 = (sum_i w_i u_i^2)^(1/2)."""
-    with np.errstate(under="ignore"):
-        return float(np.sqrt(np.dot(graph.w, u * u)))
-
-
-def sup_norm(graph: WeightedGraph, v1: np.ndarray, v2: np.ndarray) -> float:
-    """sup_t (||v_1(t)||_2 + ||v_2(t)||_2): the norm of C([0,T]; L^2 x L^2) in the existence proof."""
-    return max(l2(graph, a) + l2(graph, b) for a, b in zip(v1, v2))
-
-
 def picard_map(model: ClosedLoop, y1_0, y2_0, t_grid, v2: np.ndarray,
                method: str = "uniformization") -> tuple[np.ndarray, np.ndarray]:
     """Gamma(v) of eq. eq12 on a time grid: eq. vareq1 with a_i = F_i(v_2) on each piece.
@@ -205,9 +190,7 @@ def picard_map(model: ClosedLoop, y1_0, y2_0, t_grid, v2: np.ndarray,
     the fixed point of this discrete Gamma is a second-order (exponential midpoint) solution.
     Only v_2 enters Gamma; returns (tilde v_1, tilde v_2) at the grid times.
     """
-    tg = _times(t_grid)
-    if tg[0] != 0.0 or tg.size < 2:
-        raise ReproInputError("the Picard time grid must start at 0 and have at least two times")
+    tg = _times(t_grid, "the Picard time grid", start=0.0, min_size=2)
     v2 = as_float_array("v_2", v2, (tg.size, model.n))
     mid = 0.5 * (v2[1:] + v2[:-1])
     a1 = PiecewiseConstant(tg, np.array([model.F1(m) for m in mid]))

@@ -26,6 +26,7 @@ import numpy as np
 
 from ..errors import ReproInputError, as_float_array, require_choice, require_positive_scalar
 from ..grid.stepping import exp_step
+from ..timegrid import time_grid
 from .model import ClosedLoop
 from .reactions import pair_flow
 
@@ -130,9 +131,7 @@ def solve(model: ClosedLoop, y1_0, y2_0, times, dt: float, scheme: str = "strang
     """
     require_choice("time scheme", scheme, SCHEMES)
     dt = require_positive_scalar("dt", dt)
-    ts = np.atleast_1d(as_float_array("times", times))
-    if ts.ndim != 1 or ts.size == 0 or ts[0] < 0 or np.any(np.diff(ts) <= 0):
-        raise ReproInputError("times must be a non-empty increasing array of times >= 0")
+    ts = time_grid(times, "times", strict=True)
     y1, y2 = _state(model, y1_0, y2_0)
     if y1.min() < 0 or y2.min() < 0:
         raise ReproInputError("initial densities y_1, y_2 must be nonnegative")

@@ -14,8 +14,8 @@ from functools import cached_property
 import numpy as np
 import sympy as sp
 
-from ..errors import ReproInputError, as_float_array
-from ..lie import bracket, divergence, numeric_rank
+from ..errors import ReproInputError, as_float_array, require_count
+from ..lie import divergence
 from .base import HypothesisStatus, Space
 
 
@@ -63,16 +63,29 @@ class CoordinateBox(Space):
     def m(self) -> int:
         return len(self.symbolic_fields())
 
-    def symbolic_bracket(self, i: int = 0, j: int = 1) -> sp.Matrix:
-        X = self.symbolic_fields()
-        return bracket(X[i], X[j], self.coords)
-
-    def field_divergences(self) -> list[sp.Expr]:
+    def divergences(self) -> list[sp.Expr]:
         """div X_i for Lebesgue measure; all zero means every X_i is skew-adjoint."""
         return [divergence(X, self.coords) for X in self.symbolic_fields()]
 
-    def bracket_rank(self, x: np.ndarray) -> np.ndarray:
-        return numeric_rank(self.symbolic_fields(), self.coords, np.atleast_2d(x), depth=1)
+    def quadrature(self, order: int) -> tuple[np.ndarray, np.ndarray]:
+        """Tensor Gauss-Legendre rule with ``order`` nodes per axis: exact for polynomials of degree
+        <= 2 order - 1 in each coordinate; weights sum to the box volume."""
+        order = require_count("quadrature order", order, 1)
+        z, wz = np.polynomial.legendre.leggauss(order)
+        lo, L = np.asarray(self.lo), self.lengths
+        axes = [lo[k] + (z + 1) * L[k] / 2 for k in range(self.ambient_dim)]
+        wts = [wz * L[k] / 2 for k in range(self.ambient_dim)]
+        X = np.stack([g.ravel() for g in np.meshgrid(*axes, indexing="ij")], axis=1)
+        W = np.prod(np.stack([g.ravel() for g in np.meshgrid(*wts, indexing="ij")], axis=1), axis=1)
+        return X, W
+
+    def test_functions(self) -> tuple[sp.Expr, ...]:
+        """Two polynomials times the bubble prod_k t_k^2 (1 - t_k)^2 (t = unit coordinates), which
+        vanishes with its first derivatives on every face."""
+        x = self.coords
+        t = [(x[k] - self.lo[k]) / float(self.lengths[k]) for k in range(self.ambient_dim)]
+        bubble = sp.Mul(*[(tk * (1 - tk)) ** 2 for tk in t])
+        return (bubble * (1 + t[0] - t[1] / 2 + t[-1] / 3), bubble * (2 + t[0] * t[1] - t[-1] ** 2))
 
     def sample_uniform(self, rng: np.random.Generator, n: int) -> np.ndarray:
         return np.asarray(self.lo) + rng.random((n, self.ambient_dim)) * self.lengths
@@ -101,6 +114,24 @@ class EuclideanBox(CoordinateBox):
     @property
     def m(self) -> int:
         return self.ambient_dim
+
+    @property
+    def bracket_depth(self) -> int:
+        return 0
+
+    @property
+    def homogeneous_dimension(self) -> int:
+        return self.dim
+
+    def exact_spectrum(self, k: int) -> np.ndarray:
+        """The k smallest Neumann eigenvalues of -Laplacian: pi^2 sum_j (a_j / L_j)^2, a_j >= 0."""
+        k = require_count("number of eigenvalues", k, 1)
+        L = self.lengths
+        # the k modes along the longest side lie below pi^2 (k-1)^2 / L_max^2, so a_j <= (k-1) L_j / L_max
+        top = np.floor((k - 1) * L / L.max() + 1e-9).astype(int)
+        axes = np.meshgrid(*[np.arange(t + 1) / Lj for t, Lj in zip(top, L)], indexing="ij")
+        lam = np.sort(np.pi**2 * sum(a.ravel() ** 2 for a in axes))
+        return lam[:k]
 
     def fields(self, x: np.ndarray) -> np.ndarray:
         x = np.atleast_2d(x)
@@ -139,6 +170,14 @@ class HeisenbergBox(CoordinateBox):
     @property
     def m(self) -> int:
         return 2
+
+    @property
+    def bracket_depth(self) -> int:
+        return 1
+
+    @property
+    def homogeneous_dimension(self) -> int:
+        return 4
 
     def fields(self, x: np.ndarray) -> np.ndarray:
         x = np.atleast_2d(x)

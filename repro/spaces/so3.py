@@ -7,13 +7,15 @@ rotation vectors w (n, 3), A = exp([w]_x), |w| <= pi (:func:`log_rotation` is th
 grids store their node positions that way, so that tools written for 3 coordinates (the density
 strategies of the checks) apply unchanged.
 
-Convention.  The paper defines (X_i f)(x) = d/dt f(e^{t B_i} x), i.e. X_i(x) = B_i x: the flows
-multiply on the *left*.  This is ``convention="left"``, the default used everywhere in the
-package.  Those fields are *right*-invariant (X_i(x g) = X_i(x) g), not left-invariant as the
-paper says; the left-invariant fields X_i(x) = x B_i (flows f(x e^{t B_i})) are
-``convention="right"``.  With the operator bracket [X, Y] = XY - YX,
+Convention (named by what the fields are).  The paper defines (X_i f)(x) = d/dt f(e^{t B_i} x),
+i.e. X_i(x) = B_i x: the flows multiply on the left.  Those fields are *right*-invariant
+(X_i(x g) = X_i(x) g), not left-invariant as the paper says: ``convention="right-invariant"``,
+the default used everywhere in the package.  The left-invariant fields X_i(x) = x B_i (flows
+f(x e^{t B_i})) are ``convention="left-invariant"``.  (The names "left" and "right" of earlier
+versions named the side of the multiplication; they are refused with a one-line error.)  With the
+operator bracket [X, Y] = XY - YX,
 
-    left  (f(e^{tB} x)):  [X1, X2] = +X3,        right (f(x e^{tB})):  [X1, X2] = -X3,
+    right-invariant (f(e^{tB} x)):  [X1, X2] = +X3,     left-invariant (f(x e^{tB})):  [X1, X2] = -X3,
 
 so the paper's "[X1, X2] = -X3" holds for the left-invariant fields it names, not for the
 formula it displays (repro.errata.manifolds).  Either way X1, X2, [X1, X2] span T_x SO(3).
@@ -36,13 +38,22 @@ import numpy as np
 import sympy as sp
 
 from ..errors import ReproInputError, as_float_array, require_choice, require_count
-from ..lie import bracket, numeric_rank
 from .base import HypothesisStatus, Space
-from .sphere import B2, B3, GENERATORS, _random_polynomial, control_axis, rotation, sub_laplacian_eigenvalues
+from .sphere import B3, GENERATORS, _random_polynomial, control_axis, rotation, sub_laplacian_eigenvalues
 
-CONVENTIONS = ("left", "right")
+CONVENTIONS = ("right-invariant", "left-invariant")
+#: names of earlier versions (the side the flow multiplies on), refused with a pointer to the new name
+_OLD_CONVENTIONS = {"left": "right-invariant", "right": "left-invariant"}
 #: total mass of Haar measure for the metric with B1, B2, B3 orthonormal
 HAAR_VOLUME = 8.0 * np.pi**2
+
+
+def _require_convention(convention: str) -> str:
+    """One of ``CONVENTIONS``; an old name gets a one-line error naming its replacement."""
+    if convention in _OLD_CONVENTIONS:
+        raise ReproInputError(f"the SO(3) convention {convention!r} is now called {_OLD_CONVENTIONS[convention]!r} "
+                              f"(conventions are named by the invariance of the fields)")
+    return require_choice("SO(3) convention", convention, CONVENTIONS)
 
 
 def as_matrices(x: np.ndarray) -> np.ndarray:
@@ -138,13 +149,27 @@ def haar_rule(n: int) -> tuple[np.ndarray, np.ndarray]:
 
 @dataclass(frozen=True)
 class SO3(Space):
-    """SO(3) with X_i(A) = B_i A (``convention="left"``, the paper's formula) or A B_i ("right")."""
+    """SO(3) with X_i(A) = B_i A (``convention="right-invariant"``, the paper's formula) or A B_i
+    (``"left-invariant"``)."""
 
     name: str = field(init=False, default="so3")
-    convention: str = "left"
+    convention: str = "right-invariant"
 
     def __post_init__(self) -> None:
-        require_choice("SO(3) convention", self.convention, CONVENTIONS)
+        _require_convention(self.convention)
+
+    @property
+    def code(self) -> str:
+        """``"so3-right-invariant"`` or ``"so3-left-invariant"``: the two have different steppers."""
+        return f"so3-{self.convention}"
+
+    @property
+    def bracket_depth(self) -> int:
+        return 1
+
+    @property
+    def homogeneous_dimension(self) -> int:
+        return 4
 
     @property
     def dim(self) -> int:
@@ -172,7 +197,7 @@ class SO3(Space):
         return False
 
     def _mul(self, B: np.ndarray, A: np.ndarray) -> np.ndarray:
-        return B @ A if self.convention == "left" else A @ B
+        return B @ A if self.convention == "right-invariant" else A @ B
 
     def fields(self, x: np.ndarray) -> np.ndarray:
         A = as_matrices(x)
@@ -184,13 +209,27 @@ class SO3(Space):
         return np.stack([flatten(self._mul(B, A)) for B in GENERATORS])
 
     def flow(self, x: np.ndarray, c: np.ndarray) -> np.ndarray:
-        """exp(c1 B1 + c2 B2) A (left) or A exp(c1 B1 + c2 B2) (right), by Rodrigues."""
+        """exp(c1 B1 + c2 B2) A (right-invariant) or A exp(c1 B1 + c2 B2) (left-invariant), by Rodrigues."""
         A = as_matrices(x)
         c = np.atleast_2d(as_float_array("controls", c))
         if c.shape[1] != self.m or c.shape[0] not in (1, len(A)):
             raise ReproInputError(f"controls must have shape ({len(A)}, {self.m}); got {c.shape}")
         R = rotation(np.broadcast_to(control_axis(c), (len(A), 3)))
         return flatten(self._mul(R, A))
+
+    def quadrature(self, order: int) -> tuple[np.ndarray, np.ndarray]:
+        """:func:`haar_rule` scaled to ``volume``: exact for polynomials of degree <= 2 order - 1 in the entries."""
+        x, w = haar_rule(order)
+        return x, w * self.volume
+
+    def as_coords(self, x: np.ndarray) -> np.ndarray:
+        """Rotations (flat (n, 9), matrices (n, 3, 3) or rotation vectors (n, 3)) as flat rows (n, 9)."""
+        return flatten(as_matrices(x))
+
+    def test_functions(self) -> tuple[sp.Expr, ...]:
+        """Two polynomials in the entries (SO(3) has no boundary)."""
+        a = self.coords
+        return (a[0] * a[4] - a[1] + a[8] ** 2, a[2] * a[3] + a[7] - a[0] * a[5] * a[6])
 
     def sample_uniform(self, rng: np.random.Generator, n: int) -> np.ndarray:
         """Haar-uniform rotations from uniform unit quaternions."""
@@ -214,34 +253,39 @@ class SO3(Space):
     def coords(self) -> tuple[sp.Symbol, ...]:
         return tuple(sp.symbols(f"a{i}{j}", real=True) for i in range(1, 4) for j in range(1, 4))
 
-    def symbolic_fields(self, include_bracket_field: bool = False, convention: str | None = None) -> list[sp.Matrix]:
-        """X_i as coefficient vectors in the 9 entries (row-major)."""
-        conv = require_choice("SO(3) convention", convention or self.convention, CONVENTIONS)
+    def _symbolic(self, B: np.ndarray) -> sp.Matrix:
+        """The field of the generator B (B A or A B) as a coefficient vector in the 9 entries."""
         A = sp.Matrix(3, 3, self.coords)
-        Bs = GENERATORS if include_bracket_field else GENERATORS[: self.m]
+        Bm = sp.Matrix(B.astype(int))
+        return sp.Matrix(list(Bm * A if self.convention == "right-invariant" else A * Bm))  # row-major
+
+    def symbolic_fields(self) -> list[sp.Matrix]:
+        """X_i as coefficient vectors in the 9 entries (row-major)."""
+        return [self._symbolic(B) for B in GENERATORS[: self.m]]
+
+    def bracket_field(self) -> sp.Matrix:
+        """X3, the field of the generator B3 (= +-[X1, X2], :meth:`bracket_sign`)."""
+        return self._symbolic(B3)
+
+    def divergences(self) -> list[sp.Expr]:
+        """div X_i for Haar measure: sum_j <E_j, DX_i E_j> / |E_j|^2 over the orthogonal tangent frame
+        E_j = the fields of B1, B2, B3 (|E_j|^2 = tr(B_j^T B_j) = 2 on SO(3)).  Each term is
+        tr(A^T B_j^T B_i B_j A) / 2 (or its mirror), the trace of a skew matrix: zero."""
+        frame = [self._symbolic(B) for B in GENERATORS]
         out = []
-        for B in Bs:
-            Bm = sp.Matrix(B.astype(int))
-            M = Bm * A if conv == "left" else A * Bm
-            out.append(sp.Matrix(list(M)))  # sympy flattens row-major
+        for X in self.symbolic_fields():
+            J = X.jacobian(self.coords)
+            out.append(sp.simplify(sp.expand(sum((E.T * J * E)[0] for E in frame) / 2)))
         return out
 
-    def symbolic_bracket(self, i: int = 0, j: int = 1, convention: str | None = None) -> sp.Matrix:
-        X = self.symbolic_fields(include_bracket_field=True, convention=convention)
-        return bracket(X[i], X[j], self.coords)
-
-    def bracket_sign(self, convention: str | None = None) -> int:
-        """s with [X1, X2] = s X3 under ``convention`` (+1 left, -1 right), computed symbolically."""
-        X = self.symbolic_fields(include_bracket_field=True, convention=convention)
-        br = self.symbolic_bracket(0, 1, convention)
+    def bracket_sign(self) -> int:
+        """s with [X1, X2] = s X3 (+1 right-invariant, -1 left-invariant), computed symbolically."""
+        br = self.symbolic_bracket(0, 1)
+        X3 = self.bracket_field()
         for s in (1, -1):
-            if sp.simplify(br - s * X[2]) == sp.zeros(9, 1):
+            if sp.simplify(br - s * X3) == sp.zeros(9, 1):
                 return s
         raise ArithmeticError("[X1, X2] is not +-X3")  # never: B1, B2, B3 close under brackets
-
-    def bracket_rank(self, x: np.ndarray, nfields: int | None = None, depth: int = 1) -> np.ndarray:
-        fields = self.symbolic_fields()[: nfields or self.m]
-        return numeric_rank(fields, self.coords, flatten(as_matrices(x)), depth=depth)
 
     def skew_adjointness_defect(self, rng: np.random.Generator, degree: int = 2, order: int = 6) -> float:
         """max_i |<X_i f, g> + <f, X_i g>| / (||X_i f|| ||g|| + ||f|| ||X_i g||) for random polynomials
@@ -284,7 +328,7 @@ class SO3(Space):
             HypothesisStatus("asmp2(1)", "violated", "SO(3) is not a domain of R^n and -A is not the Laplacian"),
             HypothesisStatus("asmp2(2)", "holds", "SO(3) is compact without boundary and -A = sum X_i^* X_i "
                                                   "(X_i divergence-free for Haar measure)"),
-            HypothesisStatus("chow", "holds", f"[X1, X2] = {'+' if self.convention == 'left' else '-'}X3 and "
+            HypothesisStatus("chow", "holds", f"[X1, X2] = {'+' if self.convention == 'right-invariant' else '-'}X3 and "
                                               "X1, X2, X3 span T_x SO(3) at every x"),
         )
 
@@ -346,4 +390,3 @@ def paper_target_marginal(n: np.ndarray, j: int) -> np.ndarray:
 
 __all__ = ["SO3", "as_matrices", "matrix_to_quaternion", "log_rotation", "flatten", "quaternion_to_matrix", "euler_matrices", "haar_rule", "push_forward",
            "marginal_density", "paper_target", "paper_target_marginal", "PAPER_TARGET_C", "HAAR_VOLUME", "CONVENTIONS"]
-_ = (B2, B3)

@@ -24,7 +24,6 @@ import numpy as np
 import sympy as sp
 
 from ..errors import ReproInputError, as_float_array, require_count
-from ..lie import bracket, numeric_rank
 from .base import HypothesisStatus, Space
 
 #: eq. (genma): B1 = [e3]_x, B2 = [e2]_x, B3 = [e1]_x  (so B_i v = axis_i x v)
@@ -117,8 +116,8 @@ class Sphere(Space):
         return 2
 
     @property
-    def area(self) -> float:
-        """The unnormalized area 4 pi."""
+    def unnormalized_volume(self) -> float:
+        """The area 4 pi."""
         return AREA
 
     @property
@@ -128,6 +127,18 @@ class Sphere(Space):
     @property
     def has_boundary(self) -> bool:
         return False
+
+    @property
+    def bracket_depth(self) -> int:
+        return 1
+
+    @property
+    def homogeneous_dimension(self) -> int:
+        return 2
+
+    def as_coords(self, x: np.ndarray) -> np.ndarray:
+        """Points of S^2 as rows (n, 3), with a one-line error for any other shape."""
+        return self._points(x)
 
     def _points(self, x) -> np.ndarray:
         x = np.atleast_2d(as_float_array("points on S^2", x))
@@ -152,6 +163,16 @@ class Sphere(Space):
             raise ReproInputError(f"controls must have shape ({len(x)}, {self.m}); got {c.shape}")
         return rotate(x, np.broadcast_to(control_axis(c), x.shape))
 
+    def quadrature(self, order: int) -> tuple[np.ndarray, np.ndarray]:
+        """:func:`gauss_sphere_rule` scaled to ``volume``: exact for polynomials of degree <= 2 order - 1."""
+        x, w = gauss_sphere_rule(order)
+        return x, w * self.volume
+
+    def test_functions(self) -> tuple[sp.Expr, ...]:
+        """Two polynomials in x (S^2 has no boundary)."""
+        x1, x2, x3 = self.coords
+        return (x1 * x2 + x3**3 - x1, x1**2 * x3 + x2 - x2 * x3)
+
     def sample_uniform(self, rng: np.random.Generator, n: int) -> np.ndarray:
         n = require_count("number of points", n, 1)
         g = rng.standard_normal((n, 3))
@@ -170,26 +191,17 @@ class Sphere(Space):
     def coords(self) -> tuple[sp.Symbol, ...]:
         return sp.symbols("x1:4", real=True)
 
-    def symbolic_fields(self, include_bracket_field: bool = False) -> list[sp.Matrix]:
-        """X~_i = B_i x as coefficient vectors in R^3 (X~3 too if asked)."""
+    def symbolic_fields(self) -> list[sp.Matrix]:
+        """X~_i = B_i x as coefficient vectors in R^3.  (``bracket_rank(x, depth=0)`` is the rank of
+        span{X~1, X~2} alone: 2 off the great circle x1 = 0, 1 on it.)"""
         x = sp.Matrix(self.coords)
-        Bs = GENERATORS if include_bracket_field else GENERATORS[: self.m]
-        return [sp.Matrix(B.astype(int)) * x for B in Bs]
+        return [sp.Matrix(B.astype(int)) * x for B in GENERATORS[: self.m]]
 
-    def symbolic_bracket(self, i: int = 0, j: int = 1) -> sp.Matrix:
-        X = self.symbolic_fields(include_bracket_field=True)
-        return bracket(X[i], X[j], self.coords)
+    def bracket_field(self) -> sp.Matrix:
+        """X~3 = B3 x, the field of the generator B3 (= [X~1, X~2])."""
+        return sp.Matrix(B3.astype(int)) * sp.Matrix(self.coords)
 
-    def bracket_rank(self, x: np.ndarray, nfields: int | None = None, depth: int = 1) -> np.ndarray:
-        """Rank of span{X~_1..X~_k and brackets to ``depth``} (k = nfields, default m)."""
-        fields = self.symbolic_fields()[: nfields or self.m]
-        return numeric_rank(fields, self.coords, self._points(x), depth=depth)
-
-    def field_rank(self, x: np.ndarray) -> np.ndarray:
-        """Rank of span{X~1(x), X~2(x)} alone: 2 off the great circle x1 = 0, 1 on it."""
-        return self.bracket_rank(x, depth=0)
-
-    def area_divergences(self) -> list[sp.Expr]:
+    def divergences(self) -> list[sp.Expr]:
         """div_{S^2} X~_i for the area measure.  A field tangent to the unit sphere has
         div_{S^2} X = div_{R^3} X - x . (DX) x on S^2; both terms vanish for X = B x, B skew."""
         x = sp.Matrix(self.coords)

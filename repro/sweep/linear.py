@@ -18,22 +18,23 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from theorems.cases import get_case  # the box grids of the checks (imported by the workers' warm-up)
 
 from ..errors import ReproInputError
 from ..feedback import LAWS, pair
+from ..grid.discretize import discretize
 from ..grid.graph import WeightedGraph
 from ..grid.norms import l1
 from ..grid.operator import GeneratorA, assemble
 from ..grid.spectrum import low_spectrum
 from ..grid.stepping import exp_step
+from ..spaces import get_space
 from ..targets import brockett_balls
 from .tasks import Param, task
 
 BOXES = ("euclidean", "heisenberg")
 
 PARAMS = {
-    "space": Param(str, "euclidean", "box space (a case of theorems.cases)", choices=BOXES),
+    "space": Param(str, "euclidean", "box space (repro.spaces)", choices=BOXES),
     "cells": Param(int, 8, "grid resolution: cells per side (Euclidean) or 1/h (Heisenberg lattice)", minimum=2),
     "law": Param(str, "diffusion", "feedback law of Section III", choices=LAWS),
     "delta": Param(float, 0.1, "floor of the target, y^d = c (1_union + delta)", positive=True),
@@ -41,8 +42,8 @@ PARAMS = {
 
 
 def box_grid(space: str, cells: int) -> WeightedGraph:
-    """The grid of the box ``space`` at resolution ``cells`` (the builder of its check case)."""
-    return get_case(space).grid(cells)
+    """The grid of the box ``space`` at resolution ``cells`` (``repro.grid.discretize``)."""
+    return discretize(get_space(space), cells)
 
 
 def box_target(space: str, graph: WeightedGraph, delta: float) -> np.ndarray:
@@ -53,7 +54,7 @@ def box_target(space: str, graph: WeightedGraph, delta: float) -> np.ndarray:
     uniform target, without its floor, so its gap, rate and ratio (1 instead of 1 + 1/delta)
     would be those of another problem; it is refused like a grid that misses the balls.
     """
-    box = get_case(space).space
+    box = get_space(space)
     unit = 100.0 * (graph.points - np.asarray(box.lo)) / box.lengths
     target = brockett_balls(floor=delta)
     inside = int(target.indicator(unit).sum())

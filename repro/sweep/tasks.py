@@ -41,6 +41,7 @@ from dataclasses import dataclass, field
 from typing import Any, Callable, Mapping
 
 from ..errors import ReproInputError, require_choice, require_count, require_positive_scalar
+from ..registry import Registry
 
 #: modules of the project that register tasks; add yours here (imported by ``load_all``)
 TASK_MODULES: list[str] = ["repro.sweep.linear", "repro.sweep.examples"]
@@ -136,7 +137,7 @@ class Task:
         return out
 
 
-TASKS: dict[str, Task] = {}
+TASKS: Registry[Task] = Registry("task")
 
 
 def task(name: str, *, params: Mapping[str, Param | Any], outputs: tuple[str, ...] | None = None,
@@ -150,8 +151,6 @@ def task(name: str, *, params: Mapping[str, Param | Any], outputs: tuple[str, ..
     """
 
     def deco(fn: Callable[[dict[str, Any], Any], Mapping[str, float]]):
-        if name in TASKS and TASKS[name].fn is not fn:
-            raise ValueError(f"task {name!r} registered twice")
         if "." in fn.__qualname__:
             raise ValueError(f"task {name!r}: {fn.__qualname__} must be a module-level function")
         declared = {k: (v if isinstance(v, Param) else Param(type(v), v)) for k, v in params.items()}
@@ -159,8 +158,8 @@ def task(name: str, *, params: Mapping[str, Param | Any], outputs: tuple[str, ..
         if clash:
             raise ValueError(f"task {name!r}: outputs {clash} clash with the table's parameter columns")
         doc = description if description is not None else (fn.__doc__ or "").strip().split("\n\n")[0]
-        TASKS[name] = Task(name, fn, declared, tuple(outputs) if outputs is not None else None, str(version),
-                           " ".join(doc.split()), fn.__module__, artifact)
+        TASKS.add(name, Task(name, fn, declared, tuple(outputs) if outputs is not None else None, str(version),
+                             " ".join(doc.split()), fn.__module__, artifact), same=lambda old, new: old.fn is new.fn)
         return fn
 
     return deco
@@ -184,5 +183,4 @@ def load_all(extra: tuple[str, ...] | list[str] = ()) -> dict[str, Task]:
 def get_task(name: str, extra: tuple[str, ...] | list[str] = ()) -> Task:
     """The task called ``name`` (after importing the task modules)."""
     load_all(extra)
-    require_choice("task", name, TASKS)
-    return TASKS[name]
+    return TASKS.lookup(name)

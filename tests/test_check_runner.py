@@ -1,0 +1,92 @@
+"""``repro check --jobs N``: the records of ``--jobs 1``, the parent's profile in every worker, the ETA table."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from theorems.registry import Record, select
+from theorems.runner import Progress, expected_seconds, load_durations, record_durations, units, without_timing
+
+#: cheap checks of each kind: symbolic, hypothesis-driven, statistical (compiled particle kernels)
+CHEAP = ["chow/bracket-rank", "opprop1hol/self-adjoint", "eq:SDEhol/particles-stationary-uniform"]
+
+
+def _check_json(*args: str, env: dict[str, str] | None = None) -> list[dict]:
+    out = subprocess.run([sys.executable, "-m", "repro.cli", "check", "--json", *args], capture_output=True, text=True,
+                         timeout=600, env={**os.environ, **(env or {})})
+    assert out.returncode == 0, out.stderr
+    return json.loads(out.stdout)
+
+
+def test_two_jobs_give_the_records_of_one_job_in_the_same_order():
+    serial = _check_json(*CHEAP, "--space", "heisenberg", "--space", "sphere")
+    parallel = _check_json(*CHEAP, "--space", "heisenberg", "--space", "sphere", "--jobs", "2")
+    assert len(serial) == 5
+    assert [without_timing(r) for r in parallel] == [without_timing(r) for r in serial]
+    assert all("seconds" in r for r in parallel)
+
+
+def test_the_profile_flag_beats_the_environment_in_every_worker():
+    args = ("opprop1hol/self-adjoint", "--space", "euclidean", "--space", "heisenberg", "--profile", "thorough")
+    parallel = _check_json(*args, "--jobs", "2", env={"REPRO_PROFILE": "ci"})
+    ci = _check_json(*args[:-2], env={"REPRO_PROFILE": "ci"})
+    assert len(parallel) == len(ci) == 2
+    assert all(p["details"]["examples"] > 2 * c["details"]["examples"] for p, c in zip(parallel, ci))
+
+
+def test_a_worker_runs_the_pairs_of_one_module_on_one_space_in_order():
+    pairs = select(["thm:stablin/gap", "thm:stablin/decay", "chow/bracket-rank"], ["euclidean", "sphere"])
+    groups = units(pairs)
+    assert sorted(i for g in groups for i in g) == list(range(len(pairs)))
+    for g in groups:
+        assert g == sorted(g)
+        assert len({(pairs[i][0].run.__module__, pairs[i][1]) for i in g}) == 1
+    assert len(groups) == 4
+
+
+def test_expected_seconds_read_the_table_and_fall_back_to_the_median_of_their_kind():
+    pairs = select(["chow/bracket-rank", "eq:SDEhol/particles-weak-order"], ["euclidean", "heisenberg", "sphere"])
+    table = {"chow/bracket-rank": {"euclidean": 2.0, "heisenberg": 6.0, "so3": 1.0}, "other/part": {"so3": 99.0},
+             "consistency/heisenberg-richardson-order": {"heisenberg": 300.0}}
+    assert expected_seconds(pairs, table) == [2.0, 6.0, 2.0, 300.0]
+    assert expected_seconds(pairs, {}) == [1.0, 1.0, 1.0, 1.0]
+
+
+def _record(key: str, space: str, seconds: float) -> Record:
+    label, part = key.split("/")
+    return Record(label=label, part=part, title="", statement="", space=space, passed=True, measured=0.0, bound=0.0,
+                  sense="<=", margin=0.0, quantity="", negative_control={}, seconds=seconds, in_hypothesis=None,
+                  assumptions={}, hypotheses=[], details={}, source="")
+
+
+def test_record_durations_rewrites_the_pairs_run_and_keeps_the_others(tmp_path: Path):
+    path = tmp_path / "durations.json"
+    record_durations([_record("a/x", "sphere", 1.234), _record("b/y", "so3", 5.0)], path)
+    record_durations([_record("a/x", "sphere", 2.0)], path)
+    assert load_durations(path) == {"a/x": {"sphere": 2.0}, "b/y": {"so3": 5.0}}
+    assert load_durations(tmp_path / "missing.json") == {}
+
+
+def test_the_bar_names_the_running_check_and_its_space(capsys: pytest.CaptureFixture[str]):
+    pairs = select(["chow/bracket-rank"], ["sphere", "so3"])
+    bar = Progress(pairs, [3.0, 1.0], show=True)
+    bar.start([0])
+    assert "chow/bracket-rank sphere (~3 s)" in capsys.readouterr().err
+    bar.finish([0])
+    bar.finish([0])  # an end reported twice counts once
+    bar.start([1])
+    err = capsys.readouterr().err
+    assert "checks 1/2" in err and "chow/bracket-rank so3" in err and "75%" in err
+    bar.close()
+
+
+def test_a_job_count_below_one_is_a_one_line_error():
+    out = subprocess.run([sys.executable, "-m", "repro.cli", "check", "chow/bracket-rank", "--jobs", "0"],
+                         capture_output=True, text=True, timeout=120)
+    assert out.returncode == 2 and "--jobs must be a whole number >= 1" in out.stderr
