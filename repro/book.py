@@ -232,7 +232,8 @@ def generate(data: str | Path | None = None, quick: bool = False,
     t0 = time.perf_counter()
     checks_json = data / "checks.json"
     checks_json.unlink(missing_ok=True)
-    code = _run_cli(["check", "--json", "--out", str(checks_json)] + (["--quick"] if quick else []),
+    jobs = str(max(1, min(2, len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else 1)))
+    code = _run_cli(["check", "--json", "--jobs", jobs, "--out", str(checks_json)] + (["--quick"] if quick else []),
                     "repro check", ok_codes=(0, 1))
     records = _check_report_ok(checks_json)
     wall["checks"] = time.perf_counter() - t0

@@ -188,7 +188,8 @@ def require_scheduler_address(value: str, flag: str = "--scheduler") -> str:
     if not sep:
         proto, rest = "tcp", text
     if proto not in DASK_PROTOCOLS:
-        raise ReproInputError(f"{flag} {value!r}: unknown protocol {proto!r} (one of {', '.join(DASK_PROTOCOLS)}); {hint}")
+        raise ReproInputError(f"{flag} {value!r}: unknown protocol {proto!r} "
+                              f"(one of {', '.join(DASK_PROTOCOLS)}); {hint}")
     if proto == "inproc":
         if not rest:
             raise ReproInputError(f"{flag} {value!r} names no in-process address; {hint}")

@@ -278,15 +278,21 @@ def _imports(path: Path, name: str, is_package: bool) -> set[str]:
     return out
 
 
-def derived_tests(root: str | os.PathLike, file: str) -> list[str]:
-    """The test files that import the module of ``file``, directly or through other modules of the
-    package (an import of ``a.b.c`` also loads ``a`` and ``a.b``; the registry loads every check,
-    :data:`LOADS_ALL`)."""
-    root = Path(root)
-    modules: dict[str, Path] = {}
+def _modules(root: Path) -> dict[str, Path]:
+    """The modules of the package, its checks and its tests, by dotted name."""
+    out: dict[str, Path] = {}
     for top in ("repro", "theorems", "tests"):
         for p in sorted((root / top).rglob("*.py")):
-            modules[module_name(p.relative_to(root).as_posix())] = p
+            out[module_name(p.relative_to(root).as_posix())] = p
+    return out
+
+
+def dependents(root: str | os.PathLike, file: str) -> list[Path]:
+    """The files of the modules that import the module of ``file``, directly or through other
+    modules of the package (an import of ``a.b.c`` also loads ``a`` and ``a.b``; the registry
+    loads every check, :data:`LOADS_ALL`), with ``file`` itself."""
+    root = Path(root)
+    modules = _modules(root)
     graph: dict[str, set[str]] = {}
     for name, p in modules.items():
         deps = set()
@@ -297,21 +303,63 @@ def derived_tests(root: str | os.PathLike, file: str) -> list[str]:
     for name, prefix in LOADS_ALL.items():
         graph.setdefault(name, set()).update(n for n in modules if n.startswith(prefix) and n != name)
     target = module_name(file)
-    hit: dict[str, bool] = {}
+    users: dict[str, set[str]] = {}
+    for name, deps in graph.items():
+        for d in deps:
+            users.setdefault(d, set()).add(name)
+    found, todo = {target}, [target]
+    while todo:
+        for u in users.get(todo.pop(), ()):
+            if u not in found:
+                found.add(u)
+                todo.append(u)
+    return [p for n, p in modules.items() if n in found]
 
-    def reaches(name: str, path: tuple[str, ...] = ()) -> bool:
-        if name == target:
-            return True
-        if name in hit:
-            return hit[name]
-        if name in path:
-            return False
-        found = any(reaches(d, path + (name,)) for d in sorted(graph.get(name, ())))
-        hit[name] = found
-        return found
 
-    return [p.relative_to(root).as_posix() for n, p in modules.items()
-            if n.startswith("tests.test_") and reaches(n)]
+def derived_tests(root: str | os.PathLike, file: str) -> list[str]:
+    """The test files that import the module of ``file``, directly or through the package (:func:`dependents`)."""
+    root = Path(root)
+    return [p.relative_to(root).as_posix() for p in dependents(root, file)
+            if p.parent.name == "tests" and p.name.startswith("test_")]
+
+
+# --- compiled caches ---------------------------------------------------------------------------------
+
+#: numba's cache files (index and data), kept in the __pycache__ folder beside each source file
+_NUMBA_CACHE = ("*.nbi", "*.nbc")
+
+
+def _cache_files(root: Path) -> list[Path]:
+    return sorted(p for pat in _NUMBA_CACHE for p in root.rglob(f"__pycache__/{pat}"))
+
+
+def snapshot_caches(root: str | os.PathLike, dest: str | os.PathLike) -> int:
+    """Copy the compiled (numba) caches of the scratch folder, as the baseline left them, to ``dest``."""
+    root, dest = Path(root), Path(dest)
+    files = _cache_files(root)
+    for f in files:
+        target = dest / f.relative_to(root)
+        target.parent.mkdir(parents=True, exist_ok=True)
+        shutil.copy2(f, target)
+    return len(files)
+
+
+def reset_caches(root: str | os.PathLike, snapshot: str | os.PathLike, mutant: Mutant) -> None:
+    """Restore the baseline's compiled caches, less those of the mutated module and of every module
+    that imports it.  numba checks a cache against its own source file only, so a kernel compiled
+    with an inlined callee would otherwise keep the callee's old code (the mutant unseen), or keep a
+    mutant's code after the file is restored (a later mutant falsely killed)."""
+    root, snapshot = Path(root), Path(snapshot)
+    for f in _cache_files(root):
+        f.unlink()
+    for f in _cache_files(snapshot):
+        target = root / f.relative_to(snapshot)
+        target.parent.mkdir(parents=True, exist_ok=True)
+        shutil.copy2(f, target)
+    for src in dependents(root, mutant.file):
+        for pat in _NUMBA_CACHE:
+            for f in (src.parent / "__pycache__").glob(f"{src.stem}.{pat}"):
+                f.unlink()
 
 
 def test_files(mutants: Iterable[Mutant]) -> list[str]:
@@ -401,6 +449,10 @@ def run_tests(root: str | os.PathLike, tests: list[str], k: str | None = None, t
             os.killpg(proc.pid, signal.SIGKILL)  # the run's own process group
             proc.communicate()
             return Outcome(False, TIMED_OUT, time.perf_counter() - t0, timed_out=True, returncode=-9)
+        except BaseException:  # interrupted: the tests do not outlive the harness
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.wait()
+            raise
         seconds = time.perf_counter() - t0
         text = out.decode("utf-8", "replace")
         if proc.returncode == 0:
@@ -434,9 +486,12 @@ def baseline(root: str | os.PathLike, mutants: list[Mutant], timeout: float, pyt
 
 
 def run_mutant(mutant: Mutant, root: str | os.PathLike, timeout: float = TIMEOUT,
-               python: str = sys.executable) -> Result:
-    """Apply ``mutant`` to the scratch folder ``root``, run its tests with -x, restore the file."""
+               python: str = sys.executable, caches: str | os.PathLike | None = None) -> Result:
+    """Apply ``mutant`` to the scratch folder ``root``, run its tests with -x, restore the file
+    (``caches``: the baseline's compiled caches, restored first less those the mutant affects)."""
     tests = tests_of(mutant, root)
+    if caches is not None:
+        reset_caches(root, caches, mutant)
     with applied(mutant, root):
         out = run_tests(root, tests, mutant.k, timeout, python)
     return Result(mutant, not out.passed, out.first_failure, out.seconds, tests)
@@ -461,23 +516,26 @@ def run(checkout: str | os.PathLike, mutants: list[Mutant], timeout: float = TIM
     t0 = time.perf_counter()
     own = scratch is None
     folder = Path(tempfile.mkdtemp(prefix="repro-mutants-")) if own else Path(scratch)  # type: ignore[arg-type]
+    caches = Path(tempfile.mkdtemp(prefix="repro-mutant-caches-"))
     try:
         scratch_copy(checkout, folder, revision, extra)
         check_applicable(mutants, folder)
         own_packages(folder, python)
         wall["baseline"] = baseline(folder, mutants, timeout, python, log)
+        snapshot_caches(folder, caches)
         results = []
         show = sys.stderr.isatty() if progress is None else progress
         with tqdm(mutants, desc="mutants", unit="mutant", disable=not show) as bar:
             for m in bar:
                 bar.set_postfix_str(m.id)
-                r = run_mutant(m, folder, timeout, python)
+                r = run_mutant(m, folder, timeout, python, caches)
                 results.append(r)
                 if log:
                     log(f"{m.id}: {'killed by ' + str(r.first_failing_test) if r.killed else 'SURVIVED'} "
                         f"({r.seconds:.1f} s)")
         wall["mutants"] = sum(r.seconds for r in results)
     finally:
+        shutil.rmtree(caches, ignore_errors=True)
         if own:
             shutil.rmtree(folder, ignore_errors=True)
     wall["total"] = time.perf_counter() - t0
@@ -527,5 +585,6 @@ def merge(mutants: list[Mutant], old: list[Result], new: list[Result]) -> list[R
 
 __all__ = ["Mutant", "Result", "Outcome", "COLUMNS", "MUTANTS_FILE", "TIMEOUT", "parse_mutants", "load_mutants",
            "select", "mutated_text", "check_applicable", "applied", "checkout_files", "scratch_copy",
-           "derived_tests", "test_files", "tests_of", "resolve_revision", "run_tests", "baseline", "run_mutant",
-           "run", "kill_rate", "frame", "write_matrix", "read_matrix", "merge", "module_name", "own_packages"]
+           "derived_tests", "dependents", "snapshot_caches", "reset_caches", "test_files", "tests_of",
+           "resolve_revision", "run_tests", "baseline", "run_mutant", "run", "kill_rate", "frame", "write_matrix",
+           "read_matrix", "merge", "module_name", "own_packages"]

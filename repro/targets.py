@@ -100,8 +100,10 @@ class UnionTarget:
         inside = np.asarray(space.contains(points), dtype=bool).reshape(len(C), -1).all(axis=1)
         if not inside.all():
             k = int(np.argmin(inside))
-            box = f" [{', '.join(map(str, space.lo))}] to [{', '.join(map(str, space.hi))}]" if hasattr(space, "lo") else ""
-            raise ReproInputError(f"the target's {self.kind} at {tuple(float(v) for v in C[k])} of radius {self.radius:g} "
+            box = (f" [{', '.join(map(str, space.lo))}] to [{', '.join(map(str, space.hi))}]"
+                   if hasattr(space, "lo") else "")
+            at = tuple(float(v) for v in C[k])
+            raise ReproInputError(f"the target's {self.kind} at {at} of radius {self.radius:g} "
                                   f"does not lie in the {where} space{box}; give a target inside the space "
                                   "(or the space it was made for)")
 

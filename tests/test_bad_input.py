@@ -58,6 +58,7 @@ def api_case(id_: str, call: Callable[[], object], names: str):
 
 # --- API calls ---------------------------------------------------------------------------------
 
+
 def _pair(f):
     from repro.feedback import pair
 
@@ -155,33 +156,73 @@ CASES = [
     cli_case("run-out-read-only", "run", "brockett", "--out", READ_ONLY, names=f"'{READ_ONLY}' is not writable"),
     cli_case("run-seed-negative", "run", "brockett", "--seed", "-1", names="got -1"),
     cli_case("run-unknown-example", "run", "brocket", names="'brocket'"),
-    cli_case("sweep-out-existing-file", "sweep", CONFIG, "--serial", "--out", "afile", names="'afile' is an existing file"),
+    cli_case(
+        "sweep-out-existing-file", "sweep", CONFIG, "--serial", "--out", "afile", names="'afile' is an existing file"
+    ),
     cli_case("sweep-out-empty", "sweep", CONFIG, "--serial", "--out", "", names="--out '' is empty"),
-    cli_case("sweep-out-read-only", "sweep", CONFIG, "--serial", "--out", READ_ONLY, names=f"'{READ_ONLY}' is not writable"),
+    cli_case(
+        "sweep-out-read-only", "sweep", CONFIG, "--serial", "--out", READ_ONLY, names=f"'{READ_ONLY}' is not writable"
+    ),
     cli_case("sweep-out-under-a-file", "sweep", CONFIG, "--serial", "--out", "afile/sweeps", names="'afile' is a file"),
     cli_case("check-out-existing-dir", "check", "chow", "--out", "adir", names="'adir' is an existing folder"),
     cli_case("check-out-under-a-file", "check", "chow", "--out", "afile/x.json", names="'afile' is a file"),
     cli_case("check-out-empty", "check", "chow", "--out", "", names="--out '' is empty"),
-    cli_case("check-out-read-only", "check", "chow", "--out", f"{READ_ONLY}/x.json", names=f"'{READ_ONLY}/x.json' is not writable"),
+    cli_case(
+        "check-out-read-only",
+        "check",
+        "chow",
+        "--out",
+        f"{READ_ONLY}/x.json",
+        names=f"'{READ_ONLY}/x.json' is not writable",
+    ),
     # sweep configs and schedulers
     cli_case("sweep-config-is-a-folder", "sweep", "adir", names="'adir' is a folder; give a CONFIG file"),
     cli_case("sweep-config-missing", "sweep", "missing.toml", names="'missing.toml' does not exist"),
     cli_case("sweep-no-config", "sweep", names="give a CONFIG file"),
     cli_case("sweep-too-many-tasks", "sweep", "huge.toml", "--serial", names="10000000000 tasks"),
-    cli_case("sweep-scheduler-not-an-address", "sweep", CONFIG, "--scheduler", "notanaddress", names="'notanaddress'",
-             subprocess=True),
-    cli_case("sweep-scheduler-port-zero", "sweep", CONFIG, "--scheduler", "tcp://127.0.0.1:0", names="'tcp://127.0.0.1:0'"),
+    cli_case(
+        "sweep-scheduler-not-an-address",
+        "sweep",
+        CONFIG,
+        "--scheduler",
+        "notanaddress",
+        names="'notanaddress'",
+        subprocess=True,
+    ),
+    cli_case(
+        "sweep-scheduler-port-zero", "sweep", CONFIG, "--scheduler", "tcp://127.0.0.1:0", names="'tcp://127.0.0.1:0'"
+    ),
     cli_case("sweep-scheduler-unknown-protocol", "sweep", CONFIG, "--scheduler", "foo://host:8786", names="'foo'"),
-    cli_case("sweep-scheduler-unreachable", "sweep", CONFIG, "--scheduler", "tcp://127.0.0.1:1", "--connect-timeout",
-             "0.5", names="'tcp://127.0.0.1:1': cannot reach"),
+    cli_case(
+        "sweep-scheduler-unreachable",
+        "sweep",
+        CONFIG,
+        "--scheduler",
+        "tcp://127.0.0.1:1",
+        "--connect-timeout",
+        "0.5",
+        names="'tcp://127.0.0.1:1': cannot reach",
+    ),
     cli_case("bench-unknown-name", "bench", "manifold", names="'manifold'"),
     # the environment, checked at start; an explicit flag beats it (test_profile_flag_beats_the_environment)
-    cli_case("env-numba-threads-zero", "run", "brockett", env={"NUMBA_NUM_THREADS": "0"}, names="NUMBA_NUM_THREADS='0'"),
-    cli_case("env-numba-threads-not-a-number", "check", "--list", env={"NUMBA_NUM_THREADS": "abc"},
-             names="NUMBA_NUM_THREADS='abc'"),
+    cli_case(
+        "env-numba-threads-zero", "run", "brockett", env={"NUMBA_NUM_THREADS": "0"}, names="NUMBA_NUM_THREADS='0'"
+    ),
+    cli_case(
+        "env-numba-threads-not-a-number",
+        "check",
+        "--list",
+        env={"NUMBA_NUM_THREADS": "abc"},
+        names="NUMBA_NUM_THREADS='abc'",
+    ),
     cli_case("env-mplbackend-bogus", "run", "brockett", env={"MPLBACKEND": "bogus"}, names="MPLBACKEND='bogus'"),
-    cli_case("env-repro-profile-bogus", "check", "--list", env={"REPRO_PROFILE": "bogus"},
-             names="environment variable REPRO_PROFILE='bogus'"),
+    cli_case(
+        "env-repro-profile-bogus",
+        "check",
+        "--list",
+        env={"REPRO_PROFILE": "bogus"},
+        names="environment variable REPRO_PROFILE='bogus'",
+    ),
     # the API
     api_case("pair-target-with-zero", _pair([1.0, 0.0, 2.0]), names="minimum is 0 at index 1"),
     api_case("pair-target-with-nan", _pair([1.0, np.nan]), names="nan at index 1"),
@@ -203,14 +244,22 @@ CASES = [
     api_case("box-graph-cells-nan", _box_graph(np.nan), names="got nan"),
     api_case("box-graph-cells-fractional", _box_graph(2.5), names="got 2.5"),
     api_case("box-graph-on-the-sphere", _box_graph(8, "sphere"), names="got Sphere"),
-    api_case("l1-distance-shapes", _ensemble("l1_distance", [1, 2, 3], [0.5, 0.5]), names="(3,) but cell masses p has shape (2,)"),
-    api_case("chi2-test-shapes", _ensemble("chi2_test", [1, 2, 3], [0.5, 0.5]), names="(3,) but cell masses p has shape (2,)"),
+    api_case(
+        "l1-distance-shapes",
+        _ensemble("l1_distance", [1, 2, 3], [0.5, 0.5]),
+        names="(3,) but cell masses p has shape (2,)",
+    ),
+    api_case(
+        "chi2-test-shapes", _ensemble("chi2_test", [1, 2, 3], [0.5, 0.5]), names="(3,) but cell masses p has shape (2,)"
+    ),
     api_case("chi2-test-negative-counts", _ensemble("chi2_test", [1, -2], [0.5, 0.5]), names="minima are -2"),
     api_case("linear-gap-grid-inside-the-balls", _linear_gap(2), names="euclidean3d-2x2x2"),
     api_case("sweep-config-too-large", _huge_sweep_config, names="10000000000 tasks"),
     api_case("output-dir-is-a-file", _helper("require_output_dir", __file__), names="is an existing file"),
     api_case("output-file-is-a-dir", _helper("require_output_file", str(ROOT)), names="is an existing folder"),
-    api_case("scheduler-address-without-port", _helper("require_scheduler_address", "tcp://host"), names="'tcp://host'"),
+    api_case(
+        "scheduler-address-without-port", _helper("require_scheduler_address", "tcp://host"), names="'tcp://host'"
+    ),
 ]
 
 
@@ -218,8 +267,14 @@ def _run_cli(case: Case, cwd: Path, capsys) -> tuple[int, str]:
     if case.subprocess:
         env = {k: v for k, v in os.environ.items() if k not in ("NUMBA_NUM_THREADS", "MPLBACKEND", "REPRO_PROFILE")}
         env.update({"NUMBA_NUM_THREADS": "1", **case.env})
-        out = subprocess.run([sys.executable, "-m", "repro.cli", *case.argv], capture_output=True, text=True,
-                             cwd=cwd, env=env, timeout=120)
+        out = subprocess.run(
+            [sys.executable, "-m", "repro.cli", *case.argv],
+            capture_output=True,
+            text=True,
+            cwd=cwd,
+            env=env,
+            timeout=120,
+        )
         return out.returncode, out.stderr
     code = cli.main(list(case.argv))
     return code, capsys.readouterr().err
@@ -253,8 +308,14 @@ def test_profile_flag_beats_the_environment_and_no_hypothesis_folder(tmp_path: P
     """REPRO_PROFILE=bogus with --profile ci runs (the flag wins), and the check leaves no .hypothesis/."""
     env = {**os.environ, "REPRO_PROFILE": "bogus", "NUMBA_NUM_THREADS": "1"}
     env.pop("HYPOTHESIS_STORAGE_DIRECTORY", None)
-    out = subprocess.run([sys.executable, "-m", "repro.cli", "check", "eq:Mainsysan/sign", "--space", "euclidean",
-                          "--profile", "ci"], capture_output=True, text=True, cwd=tmp_path, env=env, timeout=300)
+    out = subprocess.run(
+        [sys.executable, "-m", "repro.cli", "check", "eq:Mainsysan/sign", "--space", "euclidean", "--profile", "ci"],
+        capture_output=True,
+        text=True,
+        cwd=tmp_path,
+        env=env,
+        timeout=300,
+    )
     assert out.returncode == 0, out.stderr
     assert "1 checks, 1 passed" in out.stdout
     assert not (tmp_path / ".hypothesis").exists()

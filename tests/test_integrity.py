@@ -228,6 +228,8 @@ def test_refresh_refuses_smoke_results_and_a_stale_manifest(smoke, tmp_path):
 
 
 def test_reproduce_killed_and_resumed_recomputes_only_unfinished_tasks(smoke, tmp_path):
+    """Killed in-process after a few tasks, resumed on two Dask workers: the finished tasks are
+    not recomputed, and every output equals the uninterrupted in-process run's bit for bit."""
     out = tmp_path / "D"
     proc = subprocess.Popen([sys.executable, "-m", "repro.cli", "reproduce", *SMOKE, "--out", str(out)], cwd=REPO,
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
@@ -239,12 +241,13 @@ def test_reproduce_killed_and_resumed_recomputes_only_unfinished_tasks(smoke, tm
     proc.wait(timeout=30)
     finished = {p.name: p.stat().st_mtime_ns for p in tasks.glob("*.json")}
     assert len(finished) >= 3
-    r = cli("reproduce", *SMOKE, "--out", str(out))
+    r = cli("reproduce", *SMOKE, "--out", str(out), "--workers", "2")  # resumed on a local Dask cluster
     assert r.returncode == 0, r.stderr
     total = json.loads((out / "timings.json").read_text())["tasks"]
+    assert total["backend"]["backend"] == "local" and total["backend"]["workers"] == 2
     assert total["from_cache"] == len(finished) and total["computed"] == total["total"] - len(finished)
     assert {n: (tasks / n).stat().st_mtime_ns for n in finished} == finished  # not rewritten
-    assert outputs(out) == outputs(smoke)  # bit for bit the uninterrupted run's
+    assert outputs(out) == outputs(smoke)  # bit for bit the uninterrupted in-process run's
     assert verify_paths([out]).ok
 
 

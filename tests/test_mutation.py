@@ -114,6 +114,20 @@ def test_derived_tests_follow_imports_through_the_package():
     assert M.tests_of(M.Mutant("m", "repro/io.py", "a", "b", "r", ("tests/test_x.py",)), ROOT) == ["tests/test_x.py"]
 
 
+def test_compiled_caches_are_reset_to_the_baseline_less_the_mutated_module_and_its_importers(tmp_path):
+    root, snap = tmp_path / "root", tmp_path / "snap"
+    for name, text in {"a.py": "from repro import b\n", "b.py": "x = 1\n", "c.py": "y = 2\n"}.items():
+        (root / "repro" / "__pycache__").mkdir(parents=True, exist_ok=True)
+        (root / "repro" / name).write_text(text)
+        (root / "repro" / "__pycache__" / f"{name[0]}.f-1.py311.nbi").write_text("baseline")
+    assert M.snapshot_caches(root, snap) == 3
+    assert sorted(p.name for p in M.dependents(root, "repro/b.py")) == ["a.py", "b.py"]
+    (root / "repro" / "__pycache__" / "c.f-1.py311.nbi").write_text("a mutant's code")
+    M.reset_caches(root, snap, M.Mutant("m", "repro/b.py", "x = 1", "x = 2", "r"))
+    left = {p.name: p.read_text() for p in (root / "repro" / "__pycache__").iterdir()}
+    assert left == {"c.f-1.py311.nbi": "baseline"}
+
+
 def test_the_first_failure_is_read_from_the_junit_report(tmp_path):
     xml = tmp_path / "j.xml"
     xml.write_text('<testsuites><testsuite><testcase classname="tests.test_a" name="test_ok"/>'

@@ -2,6 +2,7 @@
 with a stated false-failure rate).
 
 * the equilibrium of A_a^b is 1/a normalized: A f = 0 and int f = 1, for a non-constant a;
+* the Haar product rule of SO(3) is a probability rule, exact on a known moment;
 * the hybrid stepper's switching: with constant rates, the stops and restarts of one step are
   binomial with the exact probabilities 1 - exp(-q dt) of each state's own rate;
 * the compiled reaction pair kernel (the path of pairs that are not one-sided) keeps the cap
@@ -9,7 +10,11 @@ with a stated false-failure rate).
 * the comparison of the linear and semilinear models: the linear run starts at the uniform
   density and ends at its floor-limited error f_delta (it converges to f_delta, not to another law);
 * the Euclidean mirror at a face, exactly;
-* every chunk of agents draws from its own stream.
+* every chunk of agents draws from its own stream;
+* Pearson's chi^2 of the ensembles: its statistic, degrees of freedom and p-value on a worked example;
+* a ball target's value just inside and just outside its balls;
+* a record names an input only after verifying it against its own sidecar;
+* a cached task record whose configuration is not its task's is not trusted.
 
 Statistical tests: fixed seeds; this module's family-wise false-failure rate is FAMILY_ALPHA,
 split equally (Bonferroni) over its N_TESTS binomial tests.
@@ -17,20 +22,28 @@ split equally (Bonferroni) over its N_TESTS binomial tests.
 
 from __future__ import annotations
 
+import json
+
 import numpy as np
+import pandas as pd
 import pytest
 from scipy import integrate, stats
 
+from repro import provenance
 from repro.grid.builders import euclidean_box_graph
 from repro.grid.norms import l1
 from repro.grid.operator import assemble
+from repro.particles.ensemble import chi2_test
 from repro.particles.hybrid import HybridConfig, simulate_hybrid
 from repro.particles.reflection import advance
 from repro.particles.rng import CHUNK, Streams
 from repro.semilinear.compare import ComparisonConfig, comparison_table
 from repro.semilinear.reactions import ConstantRate, PaperLinear, TwoSided, pair_flow
 from repro.spaces import get_space
-from repro.targets import UnionTarget
+from repro.spaces.so3 import as_matrices, haar_rule
+from repro.sweep.cache import TaskCache
+from repro.sweep.keys import TaskSpec
+from repro.targets import UnionTarget, brockett_balls
 
 FAMILY_ALPHA = 1e-4
 N_TESTS = 2
@@ -45,6 +58,13 @@ def test_the_equilibrium_is_one_over_a_normalized_and_in_the_kernel():
     assert g.integrate(f) == pytest.approx(1.0, rel=1e-14)
     np.testing.assert_allclose(f * a, (f * a)[0], rtol=1e-13)  # f is proportional to 1/a
     assert np.abs(op.matrix @ f).max() <= 1e-12 * np.abs(op.matrix).max() * f.max()
+
+
+def test_the_haar_rule_is_a_probability_rule_exact_on_a_moment():
+    """sum w = 1 and E[A_11^2] = 1/3 under Haar measure (degree 2, within the rule's exactness)."""
+    pts, w = haar_rule(4)
+    assert w.sum() == pytest.approx(1.0, rel=1e-14)
+    assert float(w @ as_matrices(pts)[:, 0, 0] ** 2) == pytest.approx(1.0 / 3.0, rel=1e-13)
 
 
 def test_hybrid_switches_with_the_exact_probability_of_each_states_rate():
@@ -113,3 +133,37 @@ def test_every_chunk_of_agents_has_its_own_stream():
     draws = [g.standard_normal(8) for g in gens]
     assert len(draws) == 3
     assert not np.array_equal(draws[0], draws[1]) and not np.array_equal(draws[1], draws[2])
+
+
+def test_pearson_chi2_has_k_minus_one_degrees_of_freedom():
+    """Counts (10, 20, 30) against equal masses: E = 20, chi^2 = (100 + 0 + 100) / 20 = 10, 2 dof."""
+    res = chi2_test(np.array([10.0, 20.0, 30.0]), np.ones(3))
+    assert (res.statistic, res.dof, res.bins) == (10.0, 2, 3)
+    assert res.pvalue == pytest.approx(np.exp(-5.0), rel=1e-12)  # chi^2_2 survival: exp(-x / 2)
+
+
+def test_a_ball_target_is_c_one_plus_floor_inside_and_c_floor_outside():
+    tgt = brockett_balls()
+    centre, r = np.asarray(tgt.centers[0]), tgt.radius
+    pts = centre + np.array([[0.99 * r, 0.0, 0.0], [0.0, -0.6 * r, 0.6 * r], [1.01 * r, 0.0, 0.0]])
+    np.testing.assert_allclose(tgt(pts), tgt.c * np.array([1 + tgt.floor, 1 + tgt.floor, tgt.floor]), rtol=1e-15)
+
+
+def test_an_input_is_named_only_after_it_is_verified(tmp_path):
+    src = provenance.write_csv(tmp_path / "a.csv", pd.DataFrame({"x": [1.0, 2.0]}), config={"mode": "quick"})
+    assert provenance.inputs_of([src], tmp_path)[0]["sha256"] == provenance.read(src)["file"]["sha256"]
+    src.write_text(src.read_text().replace("2", "3"))  # same size, another byte
+    with pytest.raises(provenance.IntegrityError, match="SHA-256"):
+        provenance.inputs_of([src], tmp_path)
+
+
+def test_a_task_record_with_another_configuration_is_not_trusted(tmp_path):
+    spec = TaskSpec("t", "m", "1", (("a", 1.0),))
+    cache = TaskCache(tmp_path)
+    path = cache.store(spec, {"outputs": {"x": 1.0}}, {})
+    assert cache.load(spec)["outputs"] == {"x": 1.0}
+    rec = json.loads(path.read_text())
+    rec["config"]["params"]["a"] = 2.0  # the key is kept
+    path.write_text(json.dumps(rec))
+    with pytest.raises(ValueError, match="does not hold the record"):
+        cache.load(spec)

@@ -7,7 +7,6 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
-import pandas as pd
 import pytest
 import scipy.linalg as sla
 from scipy.integrate import solve_ivp
@@ -292,8 +291,16 @@ def test_comparison_table_reads_and_regenerates():
                               for k, v in prov["config"].items()})
     lin = table[table.model == "linear"]
     semi = table[table.model == "semilinear"].sort_values("t")
-    # the linear model never gets below its floor-limited error; the semilinear one does, and stops moving
-    assert np.all(lin.l1_error >= lin.floor_limited_error * (1 - 1e-9))
+    # The linear rows come from a dense eigendecomposition of a pencil whose stiffness ratio is ~1e8
+    # at the smallest floor (rate 4.6e6): LAPACK on another CPU, or the uniformized exponential
+    # instead of the pencil, moves l1_error by up to 2.5e-8 relative (measured at t = 2 against the
+    # stored run, made on another machine). The semilinear rows and the floor-limited errors are well
+    # conditioned and agree to 1e-12.
+    rtol = {"linear": 1e-7, "semilinear": 1e-9}
+    # the linear model does not get below its floor-limited error (to the accuracy of its rows: at
+    # t >= 10 it sits on that error, within 2e-9 relative on this table); the semilinear one does,
+    # and stops moving
+    assert np.all(lin.l1_error >= lin.floor_limited_error * (1 - rtol["linear"]))
     assert semi.l1_error.iloc[-1] < lin.floor_limited_error.min()
     assert np.all(np.diff(semi.moving_fraction.to_numpy()) <= 0) and semi.moving_fraction.iloc[-1] < 0.01
     # regenerate a small version (first three times, smallest floor) with the stored configuration
@@ -303,12 +310,6 @@ def test_comparison_table_reads_and_regenerates():
                 & table.t.isin(small.times)]
     merged = fresh.merge(ref, on=["model", "t"], suffixes=("", "_stored"))
     assert len(merged) == len(fresh) == 2 * len(small.times)
-    # The linear rows come from a dense eigendecomposition of a pencil whose stiffness ratio is ~1e8
-    # at the smallest floor (rate 4.6e6): LAPACK on another CPU, or the uniformized exponential
-    # instead of the pencil, moves l1_error by up to 2.5e-8 relative (measured at t = 2 against the
-    # stored run, made on another machine). The semilinear rows and the floor-limited errors are well
-    # conditioned and agree to 1e-12.
-    rtol = {"linear": 1e-7, "semilinear": 1e-9}
     for model, rows in merged.groupby("model"):
         for col in ("l1_error", "moving_fraction", "floor_limited_error"):
             tol = rtol[model] if col == "l1_error" else 1e-9

@@ -21,8 +21,18 @@ PAIRS = select(include_slow=True)
 STATISTICAL_MARKERS = ("chi2_outcome", "chi2_test", "alpha()", "slope_test", "stats.", "sampling_floor", "kstest")
 
 
+#: (check, space) pairs whose dense long-time solves on the nilmanifold's check grid (2401 nodes)
+#: take 13-75 s each; they run with ``-m slow``, and in CI through the book's check report, which
+#: runs every registered pair and which .ci/run requires to be all passed with controls caught
+HEAVY_IN_PYTEST = {(key, "nilmanifold") for key in (
+    "thm:stablin/gap", "thm:origbnd/lower-bound", "prop:monprop/moneq1", "opprop1hol/positive", "thm:poslo/lower-bound",
+    "rmk:noexp/jacobian-kernel", "opprop1hol/contraction", "thm:stablin/rate", "thm:global-existence/picard-contraction",
+    "thm:stablin/decay", "thm:L1-lyapunov/factor-2")}
+
+
 def _param(check, space):
-    marks = [pytest.mark.theorem] + ([pytest.mark.slow] if check.slow else [])
+    slow = check.slow or (check.key, space) in HEAVY_IN_PYTEST
+    marks = [pytest.mark.theorem] + ([pytest.mark.slow] if slow else [])
     return pytest.param(check, space, id=f"{check.key}@{space}", marks=marks)
 
 

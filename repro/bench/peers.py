@@ -14,10 +14,12 @@ Configurations, each the method's best documented one for this problem:
   kept to rounding, positive entrywise); resolutions h = 1/4, 1/8, 1/12, 1/16.
 * FiPy: implicit (backward Euler) finite volumes on n^3 cells with the anisotropic tensor; scipy
   ``LinearPCGSolver`` (conjugate gradients: the matrix FiPy assembles is symmetric, its tensor
-  cross terms go to the right-hand side) with the Jacobi preconditioner at relative tolerance
-  1e-8, below every discretization error compared and still mass-conserving to 1e-8.  Its
-  default solver (LinearLUSolver, a sparse LU per step) is about 70x slower at n = 32; the ILU
-  preconditioner is not symmetric and stalls CG.  Zero flux as FiPy documents it: no diffusion
+  cross terms go to the right-hand side) without preconditioner at relative tolerance 1e-8,
+  below every discretization error compared and still mass-conserving to 1e-8, and BLAS on one
+  thread.  Its default solver (LinearLUSolver, a sparse LU per step) is about 70x slower at
+  n = 32; its Jacobi preconditioner applies the diagonal through a sparse LU solve and makes a
+  step 5x slower than none; its ILU preconditioner is not symmetric and stalls CG; a threaded
+  BLAS on these 2 shared cores makes a step ~10x slower.  Zero flux as FiPy documents it: no diffusion
   across exterior faces (its natural condition, zero normal gradient, lets the cross terms carry
   1% of the mass out).  Backward Euler is first order in time, so the time step is part of the
   resolution: several (n, steps) pairs are run and FiPy is credited with its front, the fastest
@@ -103,8 +105,18 @@ def equal_error(ours: list[wp.Run], theirs: list[wp.Run], ref: wp.Reference) -> 
             rows.append({"label": r.label, "error": e, "wall": r.wall, "repro_wall_at_error": t,
                          "ratio": r.wall / t, "interpolated": inside})
         best = wp.front([(r.wall, ref.errors(r)[key]) for r in theirs])
-        out[key] = {"runs": rows, "peer_front": best}
+        out[key] = {"runs": rows, "peer_front": best,
+                    "cost_exponent": {"repro": cost_exponent(mine), "peer": cost_exponent(best)}}
     return out
+
+
+def cost_exponent(points: list[tuple[float, float]]) -> float | None:
+    """s in wall ~ error^-s, fitted over the front of ``points`` (how fast the cost of accuracy grows)."""
+    f = wp.front(points)
+    if len(f) < 2:
+        return None
+    w, e = np.log([p[0] for p in f]), np.log([p[1] for p in f])
+    return float(-np.polyfit(e, w, 1)[0])
 
 
 def _headline(table: dict[str, Any]) -> tuple[float, float, dict[str, Any]]:
@@ -114,8 +126,14 @@ def _headline(table: dict[str, Any]) -> tuple[float, float, dict[str, Any]]:
     inside = [r for r in rows if r["interpolated"]] or rows
     row = min(inside, key=lambda r: r["error"])
     # the fastest peer run at least as accurate as that one (its front at that error)
-    row = min((r for r in rows if r["error"] <= row["error"]), key=lambda r: r["wall"] / r["repro_wall_at_error"])
+    row = min((r for r in inside if r["error"] <= row["error"]), key=lambda r: r["ratio"])
     return row["wall"], row["repro_wall_at_error"], row
+
+
+def _why(table: dict[str, Any], name: str) -> str:
+    s = table["l1_error"]["cost_exponent"]
+    return (f"cost of accuracy, wall ~ (L1 error)^-s: s = {s['repro']} for repro (nodes ~ h^-4 with the x3 spacing "
+            f"h^2, uniformization products ~ q t ~ h^-2, error ~ h^p) against s = {s['peer']} for {name}")
 
 
 @benchmark("peers")
@@ -157,10 +175,13 @@ def peer_benchmarks(quick: bool = False) -> list[BenchRecord]:
     for name, runs in peers.items():
         table = equal_error(ours, runs, ref)
         theirs_t, ours_t, row = _headline(table)
-        records.append(BenchRecord(f"peers: time at equal L1 error vs {name}", ours_t, "s", theirs_t, theirs_t / ours_t,
+        ratio = theirs_t / ours_t
+        verdict = "met" if ratio >= 20 else f"not met: {ratio:.3g}x, {20 / ratio:.3g}x short of 20x"
+        records.append(BenchRecord(f"peers: time at equal L1 error vs {name}", ours_t, "s", theirs_t, ratio,
                                    f"{name} at {row['label']} (L1 error {row['error']:.3g})", GOAL,
                                    {**notes, "runs": {**notes["runs"], name: [r.to_json(ref) for r in runs]},
-                                    "peer": name, "equal_error": table,
+                                    "peer": name, "equal_error": table, "goal": verdict,
+                                    "why": _why(table, name),
                                     "mass_drift": {"repro": max(r.mass_drift for r in ours),
                                                    name: max(r.mass_drift for r in runs)},
                                     "min_over_max0": {"repro": min(r.min_over_max0 for r in ours),

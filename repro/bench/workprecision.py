@@ -135,13 +135,15 @@ def _fipy_problem(n: int):
     return u, eq, centers, vol, u0
 
 
-def fipy(n: int, steps: int, tolerance: float = 1e-8, precon: str = "jacobi", repeat: int = 1) -> Run:
-    """FiPy: n^3 cells, ``steps`` implicit Euler steps, scipy CG with a preconditioner."""
+def fipy(n: int, steps: int, tolerance: float = 1e-8, precon: str = "none", repeat: int = 1) -> Run:
+    """FiPy: n^3 cells, ``steps`` implicit Euler steps, scipy CG (``precon``: none, jacobi or ilu),
+    with BLAS on one thread (on 2 shared cores a threaded BLAS makes each CG step ~10x slower)."""
     from fipy.solvers.scipy import (  # type: ignore[import-untyped]
         ILUPreconditioner,
         JacobiPreconditioner,
         LinearPCGSolver,
     )
+    from threadpoolctl import threadpool_limits
 
     pre = {"jacobi": JacobiPreconditioner, "ilu": ILUPreconditioner, "none": lambda: None}[precon]()
     dt = T_END / steps
@@ -151,7 +153,7 @@ def fipy(n: int, steps: int, tolerance: float = 1e-8, precon: str = "jacobi", re
         solver = LinearPCGSolver(tolerance=tolerance, iterations=10_000, precon=pre)
         # FiPy's anisotropic diffusion term divides by zero inside its own code (numpy warns "divide
         # by zero" and "invalid value"); the solution is checked to be finite below
-        with np.errstate(divide="ignore", invalid="ignore"):
+        with np.errstate(divide="ignore", invalid="ignore"), threadpool_limits(limits=1):
             for _ in range(steps):
                 u.updateOld()
                 eq.solve(var=u, dt=dt, solver=solver)

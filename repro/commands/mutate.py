@@ -12,6 +12,7 @@ committed files instead of the working tree.  Slow: run it niced, e.g.
 from __future__ import annotations
 
 import argparse
+import signal
 import sys
 from pathlib import Path
 
@@ -64,6 +65,7 @@ def main(args: argparse.Namespace) -> int:
     def log(msg: str) -> None:
         print(msg, file=sys.stderr, flush=True)
 
+    signal.signal(signal.SIGTERM, lambda *_: sys.exit(143))  # clean up the scratch copy when terminated
     results, wall = mutation.run(root, chosen, timeout, log=log, revision=revision,
                                  extra=mutation.test_files(chosen))
     config = {"mutants": [m.id for m in chosen], "timeout": timeout,

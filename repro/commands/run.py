@@ -18,8 +18,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 def main(args: argparse.Namespace) -> int:
     from .. import provenance
     from ..errors import require_count, require_output_dir
-    from ..io import clean_temporaries
     from ..examples import config, run_example
+    from ..io import clean_temporaries
     from ..plotting import save
     from ..section5.registry import of_example
 

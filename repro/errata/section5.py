@@ -70,7 +70,6 @@ def d_factor() -> dict:
 def forty_moving() -> dict:
     from ..examples.reachability import brockett_as_stated
 
-    import pandas as pd
 
     runs = provenance.read_csv(reference_numbers()).set_index("setting")
     return {"probability densities": brockett_as_stated().to_dict(),
@@ -89,7 +88,6 @@ def forty_moving() -> dict:
 def sixty_two() -> dict:
     from ..examples.reachability import sphere_minimal_k
 
-    import pandas as pd
 
     runs = provenance.read_csv(reference_numbers()).set_index("setting")
     return {"minimal k, normalized area": sphere_minimal_k("normalized area"), "minimal k, area": sphere_minimal_k("area"),
@@ -108,7 +106,6 @@ def sixty_two() -> dict:
                  "(0.387 +- 0.02 with interaction, stopped agents counted out of N; 0.377 +- 0.02 without; 10 and 3 "
                  "seeds), and at the paper's sizes it is reversed (0.162 without, N = 10,000), as the floors predict.")
 def l1_comparison() -> dict:
-    import pandas as pd
 
     from ..particles.ensemble import cell_masses, regular_cells, sampling_floor
     from ..targets import brockett_balls

@@ -68,8 +68,16 @@ class StudyFigure:
     def render(self, frame) -> Any:
         from ..plotting import figures
 
-        return figures.parameter_study(frame, self.x, self.y, hue=self.hue, logx=self.logx, xlabel=self.xlabel,
-                                       ylabel=self.ylabel, mark=self.paper_value)
+        return figures.parameter_study(
+            frame,
+            self.x,
+            self.y,
+            hue=self.hue,
+            logx=self.logx,
+            xlabel=self.xlabel,
+            ylabel=self.ylabel,
+            mark=self.paper_value,
+        )
 
 
 K_AXIS = "reaction gain k (1/s)"
@@ -80,8 +88,17 @@ MOVING_AXIS = "fraction of agents still moving at t = 100 s"
 STUDY_FIGURES: tuple[StudyFigure, ...] = (
     StudyFigure("k-l1", "k_study", "k", "l1_at_100", K_AXIS, L1_AXIS, 500.0, logx=True),
     StudyFigure("k-moving", "k_study", "k", "moving_fraction_at_100", K_AXIS, MOVING_AXIS, 500.0, logx=True),
-    StudyFigure("eps-moving", "eps_study", "eps", "moving_fraction_at_100", EPS_AXIS, MOVING_AXIS, 5.0,
-                hue="estimate", logx=True),
+    StudyFigure(
+        "eps-moving",
+        "eps_study",
+        "eps",
+        "moving_fraction_at_100",
+        EPS_AXIS,
+        MOVING_AXIS,
+        5.0,
+        hue="estimate",
+        logx=True,
+    ),
     StudyFigure("eps-l1", "eps_study", "eps", "l1_at_100", EPS_AXIS, L1_AXIS, 5.0, hue="estimate", logx=True),
 )
 
