@@ -224,7 +224,10 @@ def checkout_files(root: str | os.PathLike) -> list[str]:
 
 def resolve_revision(root: str | os.PathLike, revision: str) -> str:
     """The full commit id of ``revision`` (e.g. ``HEAD``) in the checkout."""
-    return _git(root, "rev-parse", "--verify", "--quiet", f"{revision}^{{commit}}").decode().strip()
+    try:
+        return _git(root, "rev-parse", "--verify", "--quiet", f"{revision}^{{commit}}").decode().strip()
+    except ReproInputError:
+        raise ReproInputError(f"--revision {revision!r} is not a commit of the checkout {root}") from None
 
 
 def scratch_copy(root: str | os.PathLike, dest: str | os.PathLike, revision: str | None = None,

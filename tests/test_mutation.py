@@ -188,5 +188,5 @@ def test_a_commit_copy_holds_the_committed_files_and_the_named_new_tests(tmp_pat
     M.scratch_copy(ROOT, tmp_path, rev, ["tests/mutants.toml", "tests/no_such_file.py"])
     assert (tmp_path / "repro" / "__init__.py").is_file() and (tmp_path / "tests" / "mutants.toml").is_file()
     assert not (tmp_path / "tests" / "no_such_file.py").exists()
-    with pytest.raises(ReproInputError, match="git rev-parse"):
+    with pytest.raises(ReproInputError, match="is not a commit"):
         M.resolve_revision(ROOT, "no-such-revision")

@@ -14,7 +14,8 @@ with a stated false-failure rate).
 * Pearson's chi^2 of the ensembles: its statistic, degrees of freedom and p-value on a worked example;
 * a ball target's value just inside and just outside its balls;
 * a record names an input only after verifying it against its own sidecar;
-* a cached task record whose configuration is not its task's is not trusted.
+* a cached task record whose configuration is not its task's, or whose artifact has another
+  byte of the same size, is not trusted.
 
 Statistical tests: fixed seeds; this module's family-wise false-failure rate is FAMILY_ALPHA,
 split equally (Bonferroni) over its N_TESTS binomial tests.
@@ -166,4 +167,17 @@ def test_a_task_record_with_another_configuration_is_not_trusted(tmp_path):
     rec["config"]["params"]["a"] = 2.0  # the key is kept
     path.write_text(json.dumps(rec))
     with pytest.raises(ValueError, match="does not hold the record"):
+        cache.load(spec)
+
+
+def test_a_cached_artifact_with_a_changed_byte_is_not_trusted(tmp_path):
+    spec = TaskSpec("t", "m", "1", (("a", 1.0),))
+    cache = TaskCache(tmp_path)
+    cache.store(spec, {"outputs": {"x": 1.0}, "artifact": bytes(range(64))}, {})
+    assert cache.artifact(spec) == bytes(range(64))
+    art = cache.artifact_path(spec.key)
+    data = bytearray(art.read_bytes())
+    data[10] ^= 1
+    art.write_bytes(bytes(data))  # same size
+    with pytest.raises(ValueError, match="differs from the hash"):
         cache.load(spec)

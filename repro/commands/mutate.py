@@ -5,8 +5,9 @@ the defect it models and the tests relevant to it).  The unmutated copy must pas
 first.  Then each mutant runs its tests with -x: the first failure is its killing test.  The
 matrix (mutant, file, reason, killed, first failing test, seconds) is written as CSV (--out) and
 JSON (--json, default beside the CSV), with provenance sidecars.  --revision HEAD mutates the
-committed files instead of the working tree.  Slow: run it niced, e.g.
-`nice -n 10 repro mutate --revision HEAD --out data/mutation_matrix.csv --json mutation_matrix.json`.
+committed files instead of the working tree; --only ID ... --update reruns a few mutants and
+replaces their rows.  Slow (about half an hour): run it niced, e.g.
+`nice -n 10 repro mutate --out data/mutation_matrix.csv --json book/_build/mutation_matrix.json`.
 """
 
 from __future__ import annotations

@@ -23,7 +23,13 @@ import scipy.sparse as sps
 import scipy.sparse.linalg as spla
 from scipy.special import gammaln
 
-from ..errors import ReproInputError, as_float_array, require_choice, require_positive_scalar
+from ..errors import (
+    ReproInputError,
+    as_float_array,
+    require_choice,
+    require_nonnegative_scalar,
+    require_positive_scalar,
+)
 from .kernels import CSRMatVec
 from .operator import GeneratorA
 
@@ -73,12 +79,7 @@ def exp_step(op: GeneratorA, y: np.ndarray, t: float, method: str = "uniformizat
     """T(t) y = exp(-t A_a^b) y for t >= 0; a step costing more than MAX_WORK entry updates is refused."""
     require_choice("exponential method", method, ("uniformization", "expm_multiply"))
     y = as_float_array("y", y, (op.graph.n,))
-    try:
-        t = float(t)
-    except (TypeError, ValueError):
-        raise ReproInputError(f"time t must be a number >= 0; got {t!r}") from None
-    if not np.isfinite(t) or t < 0:
-        raise ReproInputError(f"time t must be finite and >= 0; got {t}")
+    t = require_nonnegative_scalar("time t", t)
     tol = require_positive_scalar("Poisson tail tolerance tol", tol)
     if t == 0.0 or op.rate == 0.0:
         return y.copy()
