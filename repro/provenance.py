@@ -27,6 +27,7 @@ from __future__ import annotations
 import datetime
 import hashlib
 import json
+import os
 import platform
 import subprocess
 import sys
@@ -157,8 +158,6 @@ def input_entry(path: str | Path, relative_to: str | Path, record: dict[str, Any
     try:
         rel = Path(path).resolve().relative_to(Path(relative_to).resolve())
     except ValueError:
-        import os
-
         rel = Path(os.path.relpath(Path(path).resolve(), Path(relative_to).resolve()))
     return {"path": rel.as_posix(), "sha256": digest, "mode": rec.get("mode"),
             "config_key": rec.get("config_key")}

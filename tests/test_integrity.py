@@ -277,3 +277,25 @@ def test_the_run_fingerprint_covers_the_solvers_and_not_the_figures():
     assert {"repro.particles.sde", "repro.particles.hybrid", "repro.examples.run", "repro.targets"} <= set(runs)
     assert not any(m.startswith(("repro.plotting", "repro.book", "repro.errata")) for m in runs)
     assert "repro.plotting.figures" in closure("repro.section5.registry")  # imported inside a function
+
+
+def test_verify_names_an_input_replaced_by_another_consistent_file(tmp_path):
+    """An input swapped for another file with its own valid sidecar (a stale result of another run)
+    passes its own check; only the hash its output recorded can tell."""
+    src = provenance.write_csv(tmp_path / "a.csv", pd.DataFrame({"x": [1.0]}), config={"mode": "quick"})
+    out = provenance.write_csv(tmp_path / "b.csv", pd.DataFrame({"y": [2.0]}), config={"mode": "quick"},
+                               inputs=provenance.inputs_of([src], tmp_path))
+    provenance.write_csv(src, pd.DataFrame({"x": [9.0]}), config={"mode": "quick"})  # a consistent pair
+    assert provenance.verify(src)
+    problems = verify_paths([out]).problems
+    assert problems == [f"{out.resolve()}: its input a.csv is not the file it was made from (SHA-256 differs)"]
+
+
+@pytest.mark.parametrize("mode", [Mode(agents=10), Mode(seeds=1), Mode(agents=10, seeds=1)])
+def test_a_smoke_mode_never_becomes_reference_data(mode, tmp_path):
+    from repro.section5.reproduce import check_refresh
+
+    assert not mode.reference and Mode.from_name(mode.name) == mode
+    with pytest.raises(ReproInputError, match="replaces N"):
+        check_refresh(mode, tmp_path, allow_dirty=True)
+    assert Mode().reference and Mode(full=True).reference

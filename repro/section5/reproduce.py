@@ -183,11 +183,10 @@ def reproduce(out: str | Path, mode: Mode | None = None, *, refresh_data: bool =
 
     # the runs behind the figures, as results files
     t0 = time.perf_counter()
-    figure_runs: dict[str, list[ExampleResult]] = {}
     result_paths: dict[str, list[Path]] = {}
     for name in NAMES:
         cfg = mode.config(name)
-        paths, loaded = [], []
+        paths = []
         for seed in range(mode.figure_seeds(name)):
             spec = store.spec(cfg, seed)
             blob = cache.artifact(spec)
@@ -195,8 +194,7 @@ def reproduce(out: str | Path, mode: Mode | None = None, *, refresh_data: bool =
             rec = provenance.collect(seeds=[seed], config=cfg.to_dict(), mode=mode.name, key=spec.key, command=command)
             _put(target, blob, rec, store.inputs([spec], target.parent))
             paths.append(target)
-            loaded.append(R.load_run(blob))
-        result_paths[name], figure_runs[name] = paths, loaded
+        result_paths[name] = paths
         manifest["results"][name] = [_rel(p, out) for p in paths]
     wall["results"] = time.perf_counter() - t0
 
@@ -208,9 +206,9 @@ def reproduce(out: str | Path, mode: Mode | None = None, *, refresh_data: bool =
         rec = provenance.collect(seeds=list(range(len(result_paths[f.example]))), config={"figure": f.label,
                                  "example": f.example, "mode": mode.name}, key=_key(figure_code(), "figure", f.label, inputs),
                                  command=command)
-        loaded = [ExampleResult.load(p) for p in result_paths[f.example]] if not all(
-            _up_to_date(target.with_suffix(s), inputs, rec["config_key"]) for s in (".png", ".pdf")) else []
-        manifest["figures"][f.label] = [_rel(p, out) for p in _draw(target, lambda: f.render(loaded), rec, inputs)]
+        paths = result_paths[f.example]  # read back (and verified) only if the figure is redrawn
+        drawn = _draw(target, lambda: f.render([ExampleResult.load(p) for p in paths]), rec, inputs)
+        manifest["figures"][f.label] = [_rel(p, out) for p in drawn]
     wall["figures"] = time.perf_counter() - t0
 
     # the tables, from the cached runs
@@ -295,7 +293,7 @@ def default_data_dir() -> Path:
 def check_refresh(mode: Mode, data_dir: str | Path | None, allow_dirty: bool) -> Path:
     """Where reference data go, after refusing what must not become reference data (before any work)."""
     if not mode.reference:
-        raise ReproInputError(f"--refresh-data needs the quick or full mode; {mode.name} replaces N")
+        raise ReproInputError(f"--refresh-data needs the quick or full mode; {mode.name} replaces N or the seeds")
     target = Path(data_dir) if data_dir is not None else default_data_dir()
     rev = provenance.revision()
     if provenance.is_dirty(rev) and not allow_dirty:

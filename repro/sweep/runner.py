@@ -391,7 +391,7 @@ def run_tasks(specs: list[TaskSpec], options: RunOptions, modules: tuple[str, ..
                 write_text_atomic(options.out / "errors" / f"{spec.key}.txt", res["traceback"])
         else:
             cache.store(spec, res, run_prov)
-            records[spec.key] = cache.load(spec) or {}
+            records[spec.key] = {"outputs": res["outputs"]}  # artifacts are verified when read
         bar.update(1)
 
     try:
