@@ -147,14 +147,10 @@ def test_repro_verify_passes_on_the_reference_data():
     assert r.stdout.strip().splitlines()[-1].startswith(f"{len(list(DATA.glob('*.csv')))} files verified, 0 problems")
 
 
-#: the reference tables (the regression tests read them); data/ also holds the mutation report of
-#: ``repro mutate``, whose sidecar records the revision it mutated, modified or not, as it was
-REFERENCE_TABLES = ("section5_*.provenance.json", "semilinear_vs_linear.csv.provenance.json")
-
-
 def test_no_reference_table_was_made_from_a_modified_tree():
-    sides = sorted(p for pattern in REFERENCE_TABLES for p in DATA.glob(pattern))
-    assert len(sides) == 9
+    """The reference tables and the mutation report alike trace to a clean commit."""
+    sides = sorted(DATA.glob("*.provenance.json"))
+    assert len(sides) == len(list(DATA.glob("*.csv"))) == 10
     for side in sides:
         rec = json.loads(side.read_text())
         assert rec["dirty"] is False and not rec["revision"].endswith("-dirty"), side.name
