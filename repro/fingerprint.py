@@ -76,6 +76,13 @@ def closure(module: str) -> tuple[str, ...]:
 
 def code_text(path: Path) -> str:
     """The module's syntax tree without docstrings (comments are not in the tree either)."""
+    st = path.stat()
+    return _code_text(path, st.st_mtime_ns, st.st_size)
+
+
+@lru_cache(maxsize=None)
+def _code_text(path: Path, mtime_ns: int, size: int) -> str:
+    """:func:`code_text` of one version of a file (its modification time and size name the version)."""
     tree = ast.parse(path.read_bytes())
     for node in ast.walk(tree):
         if isinstance(node, (ast.Module, ast.ClassDef, ast.FunctionDef, ast.AsyncFunctionDef)):

@@ -20,9 +20,7 @@ from mpl_toolkits.mplot3d import proj3d  # noqa: E402
 
 from repro import provenance as prov  # noqa: E402
 from repro.errors import ReproInputError  # noqa: E402
-from repro.examples.config import config  # noqa: E402
-from repro.examples.results import ExampleResult  # noqa: E402
-from repro.examples.run import SphereCapsTarget, run_example  # noqa: E402
+from repro.examples.run import SphereCapsTarget  # noqa: E402
 from repro.plotting import figures as F  # noqa: E402
 from repro.plotting import save  # noqa: E402
 from repro.spaces.so3 import push_forward  # noqa: E402
@@ -32,15 +30,9 @@ RUNS = (("brockett", 0), ("brockett", 1), ("so3", 0), ("brockett-interacting", 0
 
 
 @pytest.fixture(scope="module")
-def results(tmp_path_factory):
+def results(quick_runs):
     """Quick runs of the four examples, saved and loaded back (figures read results from disk)."""
-    d = tmp_path_factory.mktemp("results")
-    out = {}
-    for name, seed in RUNS:
-        with np.errstate(under="ignore"):  # the kernel estimate's bump underflows to 0 at its edge (benign)
-            r = run_example(config(name, quick=True), seed=seed)
-        out[name, seed] = ExampleResult.load(r.save(d / f"{name}-{seed}.npz"))
-    return out
+    return {(name, seed): quick_runs(name, seed) for name, seed in RUNS}
 
 
 def _fail(*_, **__):

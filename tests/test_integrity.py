@@ -234,8 +234,8 @@ def test_reproduce_killed_and_resumed_recomputes_only_unfinished_tasks(smoke, tm
     """Killed in-process after a few tasks, resumed on two Dask workers: the finished tasks are
     not recomputed, and every output equals the uninterrupted in-process run's bit for bit."""
     out = tmp_path / "D"
-    proc = subprocess.Popen([sys.executable, "-m", "repro.cli", "reproduce", *SMOKE, "--out", str(out)], cwd=REPO,
-                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    cmd = [sys.executable, "-m", "repro.cli", "reproduce", *SMOKE, "--out", str(out), "--workers", "1"]
+    proc = subprocess.Popen(cmd, cwd=REPO, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     tasks = out / "tasks"
     deadline = time.time() + 240
     while time.time() < deadline and len(list(tasks.glob("*.json"))) < 3 and proc.poll() is None:
@@ -264,6 +264,21 @@ def test_a_fingerprint_ignores_docstrings_and_comments_but_not_code(tmp_path):
     b.write_text('"""Another text."""\n\ndef f(x):\n    """Other doc."""\n    return 2 * x\n')
     c.write_text('"""Module."""\n\ndef f(x):\n    """Doc."""\n    return 3 * x  # twice\n')
     assert code_text(a) == code_text(b) != code_text(c)
+
+
+def test_a_file_edited_in_the_same_process_gets_a_new_code_text(tmp_path):
+    """The per-file cache of code_text is keyed by the file's version: an edit is seen at once."""
+    import os
+
+    from repro.fingerprint import code_text
+
+    a = tmp_path / "a.py"
+    a.write_text("def f(x):\n    return 2 * x\n")
+    before = code_text(a)
+    a.write_text("def f(x):\n    return 3 * x\n")  # same size, new code
+    st = a.stat()
+    os.utime(a, ns=(st.st_atime_ns, st.st_mtime_ns + 1_000_000))  # a later version even on a coarse clock
+    assert code_text(a) != before
 
 
 def test_the_run_fingerprint_covers_the_solvers_and_not_the_figures():

@@ -79,7 +79,9 @@ def test_hybrid_and_twin_same_for_any_thread_count():
             h = simulate_hybrid(space, target, x0, np.ones(len(x0), bool), [0.02], cfg, Streams(3, ("h",)))
             t = linear_twin(op, y0, [0.01], 300_000, Streams(3, ("t",)))
             k = BumpKDE(x0, 0.1, len(x0))(space.sample_uniform(np.random.default_rng(9), 200_000))
-            res.append((h.positions[-1], h.moving[-1], t.counts[-1], k))
+            y = space.sample_uniform(np.random.default_rng(10), 20_000)
+            k_self = BumpKDE(y, 0.05, len(y))(y)  # the queries are the sources (their own cell order)
+            res.append((h.positions[-1], h.moving[-1], t.counts[-1], k, k_self))
         finally:
             numba.set_num_threads(old)
     for a, b in zip(*res):
@@ -220,6 +222,10 @@ def test_kde_matches_brute_force(geometry):
     np.testing.assert_allclose(kde.kernel_sums(qry), brute_force(src, qry, eps, geometry), rtol=1e-12, atol=1e-14)
     own = kde.kernel_sums(src, np.arange(1500))
     np.testing.assert_allclose(kde.kernel_sums(src) - own, np.exp(-1.0), rtol=1e-12)
+    # the queries are the sources: they are taken in the sources' cell order, and the sums are the same
+    np.testing.assert_allclose(kde.kernel_sums(src), brute_force(src, src, eps, geometry), rtol=1e-12, atol=1e-14)
+    perm = rng.permutation(len(src))  # the same points in another order take the general path: the same sums
+    np.testing.assert_array_equal(kde.kernel_sums(src[perm]), kde.kernel_sums(src)[perm])
 
 
 def test_kernel_normalization_integrates_to_one():

@@ -50,9 +50,9 @@ def band(values: np.ndarray, model_sd: float) -> tuple[float, float]:
 
 
 @pytest.mark.parametrize("name", NAMES)
-def test_fresh_quick_run_matches_the_reference_data(name, reference):
+def test_fresh_quick_run_matches_the_reference_data(name, reference, quick_runs):
     cfg = config(name, quick=True)
-    fresh = run_example(cfg, seed=0)
+    fresh = quick_runs(name, 0)
     ref = reference[reference.example == name]
     assert len(ref), f"no reference curves for {name}"
     for t in TIMES:
@@ -87,3 +87,21 @@ def test_the_band_rejects_a_changed_model(reference):
     counts = at.moving.to_numpy(dtype=float)
     mean, half = band(counts, math.sqrt(counts.mean() + 1.0))
     assert abs(float(fresh.moving[fresh.at(100.0)]) - mean) > half
+
+
+def test_reproduce_uses_every_core_by_default_and_this_process_for_one(monkeypatch):
+    """`repro reproduce` without --workers runs one Dask worker per available core (the outputs do
+    not depend on it: test_integrity); one worker, given or the only core, is this process."""
+    from repro.commands.reproduce import local_workers
+    from repro.sweep import runner
+
+    monkeypatch.setattr(runner, "default_workers", lambda: 2)
+    assert local_workers(None, None) == 2
+    assert local_workers(3, None) == 3
+    assert local_workers(1, None) is None
+    assert local_workers(None, "tcp://127.0.0.1:8786") is None
+    monkeypatch.setattr(runner, "default_workers", lambda: 1)
+    assert local_workers(None, None) is None
+    monkeypatch.setattr(runner, "default_workers", lambda: 2)
+    monkeypatch.setattr("importlib.util.find_spec", lambda name: None)  # no Dask: this process
+    assert local_workers(None, None) is None

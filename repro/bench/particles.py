@@ -4,7 +4,9 @@
   "Brockett integrator": [0, 100]^3, the eight-ball target with floor 0.001, v = D / y^d, D such
   that v = 1 in the balls), 10^4 agents drawn from y^d, dt = 10^-3, with the exact scheme for the
   ball surfaces; the baseline is the same step written as vectorized NumPy (events processed in
-  masked rounds).  Also the RNG-bound case a = b = 1 (v = 1) against its NumPy step.
+  masked rounds).  Also the RNG-bound case a = b = 1 (v = 1) against its NumPy step, and the
+  kernels' normal draws (``repro.particles.xoshiro``, one thread) against numpy's Generator
+  (PCG64, ziggurat) called draw by draw from compiled code, as kernels would call it.
 * ``particles-kde``: the kernel estimate at all N = 10^5 agents uniform in [0, 100]^3 with
   eps = 5 (build + query) against the fastest of three scipy.spatial.cKDTree routes (tree build
   included), and at N = 10^4 against NumPy brute force.
@@ -14,6 +16,7 @@ from __future__ import annotations
 
 import time
 
+import numba as nb
 import numpy as np
 
 from ..particles.coefficients import sample
@@ -138,6 +141,23 @@ def numpy_heun_uniform_step(X, rng, dt, lo, hi):
     return X
 
 
+@nb.njit(cache=True)
+def _numpy_normals(gen, out):
+    """out[:] = normal draws of a numpy Generator, one call per draw from compiled code."""
+    for i in range(out.shape[0]):
+        out[i] = gen.standard_normal()
+
+
+def _normal_rates(n: int) -> tuple[float, float]:
+    """Normal draws per second: the kernels' sampler and numpy's Generator, both from compiled code."""
+    ours = Streams(0, ("bench",)).chunk_generators(1, "normals")[0]
+    gen = np.random.default_rng(0)
+    out = np.empty(n)
+    t_ours = best_time(lambda: ours.standard_normal(n, out=out), repeat=3, min_time=0.2)
+    t_np = best_time(lambda: _numpy_normals(gen, out), repeat=3, min_time=0.2)
+    return n / t_ours, n / t_np
+
+
 # ------------------------------------------------------------------- benchmarks ----
 
 @benchmark("particles-sde")
@@ -178,6 +198,11 @@ def bench_sde(quick: bool = False) -> list[BenchRecord]:
                                    ">= 1.5e8 agent-steps/s and >= 6x NumPy",
                                    {"agents": N, "steps": steps, "dt": dt, "numba_seconds": t_nb, "numpy_seconds": t_np,
                                     "numpy_steps": np_steps}))
+    n = 1_000_000 if quick else 10_000_000
+    ours, theirs = _normal_rates(n)
+    records.append(BenchRecord("particles-sde/normals", ours, "draws/s", theirs, ours / theirs,
+                               "numpy Generator (PCG64) draw by draw from compiled code", ">= 2x",
+                               {"draws": n, "threads": 1}))
     return records
 
 

@@ -23,8 +23,28 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--from-results", metavar="DIR", help="rerun nothing: refresh data/ from a results folder "
                    "written earlier by `repro reproduce --out DIR` (every file verified)")
     p.add_argument("--scheduler", metavar="ADDRESS", help="run the tasks on this Dask scheduler")
-    p.add_argument("--workers", type=int, metavar="N", help="run the tasks on a local Dask cluster of N workers "
-                   "(default: in this process)")
+    p.add_argument("--workers", type=int, metavar="N", help="run the tasks on a local Dask cluster of N worker "
+                   "processes; 1 runs them in this process (default: one worker per available core when "
+                   "the dist extra is installed, else this process); the outputs are the same for any N")
+
+
+def local_workers(workers: int | None, scheduler: str | None) -> int | None:
+    """The size of the local Dask cluster for ``--workers`` (None: run in this process).
+
+    Unset, it is one worker per available core, or this process when Dask (the dist extra) is not
+    installed; one worker (given or the only core) runs in this process, where no cluster would help.
+    """
+    from importlib.util import find_spec
+
+    from ..sweep.runner import default_workers
+
+    if scheduler is not None:
+        return None
+    if workers is None:
+        if find_spec("distributed") is None:
+            return None
+        workers = default_workers()
+    return workers if workers > 1 else None
 
 
 def main(args: argparse.Namespace) -> int:
@@ -47,12 +67,13 @@ def main(args: argparse.Namespace) -> int:
         raise ReproInputError("--scheduler and --workers exclude each other")
     if args.workers is not None and args.workers < 1:
         raise ReproInputError(f"--workers must be an integer >= 1; got {args.workers}")
+    workers = local_workers(args.workers, args.scheduler)
     require_output_dir(args.out)
     if args.scheduler is not None:
         require_reachable_scheduler(args.scheduler, 10.0)
     mode = Mode(full=args.full, agents=args.agents, seeds=args.seeds)
     manifest = reproduce(args.out, mode, refresh_data=args.refresh_data, allow_dirty=args.allow_dirty,
-                         scheduler=args.scheduler, workers=args.workers, progress=sys.stderr.isatty(),
+                         scheduler=args.scheduler, workers=workers, progress=sys.stderr.isatty(),
                          command=" ".join(["repro", *sys.argv[1:]]) if sys.argv[0].endswith("repro") else None)
     print(manifest_summary(manifest))
     print(f"written to {args.out}")

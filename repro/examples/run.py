@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass
+from functools import cached_property, lru_cache
 
 import numpy as np
 
@@ -45,8 +46,9 @@ class SphereCapsTarget:
 
     normalized: bool = True
 
-    @property
+    @cached_property
     def caps(self) -> UnionTarget:
+        """The caps (built once per target: the hybrid stepper evaluates y^d at every step)."""
         return sphere_caps()
 
     def __call__(self, x: np.ndarray) -> np.ndarray:
@@ -56,6 +58,19 @@ class SphereCapsTarget:
 def brockett_target(cfg: ExampleConfig) -> UnionTarget:
     """Eight balls of radius 12.5 at {25, 75}^3; floor 0.001 without interaction, none with it."""
     return brockett_balls(floor=0.0 if cfg.interacting else 0.001)
+
+
+@lru_cache(maxsize=8)
+def box_cells(l1_cells: int, target: UnionTarget):
+    """The L1 cells of the Brockett box and the exact target mass of each (eq. (L1) of Section V).
+
+    The masses are quadratures of ball-box intersections (seconds of work) that every seed of a
+    setting shares, so they are computed once per process; the arrays are read-only.
+    """
+    cells = regular_cells(BOX.lo, BOX.hi, l1_cells)
+    p = cell_masses(cells, target)
+    p.flags.writeable = False
+    return cells, p
 
 
 def run_brockett(cfg: ExampleConfig, seed: int, progress: bool = False) -> ExampleResult:
@@ -74,8 +89,7 @@ def run_brockett(cfg: ExampleConfig, seed: int, progress: bool = False) -> Examp
     run = simulate(BOX, x0, times, SDEConfig(dt=cfg.dt, D=cfg.D * yd.c, law="diffusion", scheme=cfg.scheme),
                    target=yd, streams=streams.child("sde"), progress=progress)
     wall = time.perf_counter() - t0
-    cells = regular_cells(BOX.lo, BOX.hi, cfg.l1_cells)
-    p = cell_masses(cells, yd)
+    cells, p = box_cells(cfg.l1_cells, yd)
     l1 = np.array([l1_distance(cells.counts(X), p) for X in run.positions])
     inball = np.array([yd.indicator(X).mean() for X in run.positions])
     idx = _snap_index(times, cfg.snapshots)
@@ -136,8 +150,7 @@ def run_interacting(cfg: ExampleConfig, seed: int, progress: bool = False) -> Ex
     require_choice("density units", cfg.density_units, ("probability", "agents"))
     if cfg.name.startswith("brockett"):
         space, yd = BOX, brockett_target(cfg)
-        cells = regular_cells(BOX.lo, BOX.hi, cfg.l1_cells)
-        p = cell_masses(cells, yd)
+        cells, p = box_cells(cfg.l1_cells, yd)
     else:
         space, yd = get_space("sphere"), SphereCapsTarget()
         cells = SphereCells(cfg.l1_cells, 2 * cfg.l1_cells)

@@ -21,7 +21,7 @@ with r_i from ``repro.semilinear.reactions`` and rho~ the bump-kernel estimate o
 **A step of length dt** (Lie splitting): (1) rho~ from the current positions and states, (2)
 every agent switches with probability 1 - exp(-q dt), the exact probability of at least one
 event of a Poisson clock of rate q frozen over the step, (3) the agents that are then moving
-take one exact-flow step.  Each chunk of agents has its own Generator, so the run does not
+take one exact-flow step.  Each chunk of agents has its own random stream, so the run does not
 depend on the thread count.
 """
 
@@ -43,6 +43,7 @@ from .reflection import REFLECTIONS, velocity
 from .rng import Streams, chunk_bounds
 from .sde import displace, rotate_point
 from .threads import threads_for
+from .xoshiro import normal, uniform
 
 DENSITY_FROM = ("stopped", "all")
 #: the reflection rules, plus ``"absorb"``: moving agents that leave the box are lost (a negative control)
@@ -97,12 +98,12 @@ class HybridRun:
 
 
 @nb.njit(parallel=True, cache=True)
-def _hybrid_step(space, mode, D, dt, X, moving, alive, q, lo, hi, gens, bounds, flips, stats):
+def _hybrid_step(space, mode, D, dt, X, moving, alive, q, lo, hi, rng_states, bounds, flips, stats):
     """Switch with probability 1 - exp(-q dt), then move the moving agents one exact-flow step."""
     N, d = X.shape
     sq = D * np.sqrt(2.0 * dt)
     for ch in nb.prange(bounds.shape[0] - 1):
-        rng = gens[np.int64(ch)]
+        rs = rng_states[ch]
         x = np.empty(d)
         xp = np.empty(d)
         W = np.empty(d)
@@ -115,7 +116,7 @@ def _hybrid_step(space, mode, D, dt, X, moving, alive, q, lo, hi, gens, bounds, 
         for a in range(bounds[ch], bounds[ch + 1]):
             if not alive[a]:
                 continue
-            u = rng.random()
+            u = uniform(rs)
             if u < -np.expm1(-q[a] * dt):
                 if moving[a]:
                     stops += 1
@@ -127,7 +128,7 @@ def _hybrid_step(space, mode, D, dt, X, moving, alive, q, lo, hi, gens, bounds, 
             for k in range(d):
                 x[k] = X[a, k]
             for i in range(c.shape[0]):
-                c[i] = sq * rng.standard_normal()
+                c[i] = sq * normal(rs)
             if space == EUCLIDEAN or space == HEISENBERG:
                 velocity(space, x, c, W)
                 if displace(space, mode, x, W, lo, hi, tmp, st):
@@ -201,7 +202,7 @@ def simulate_hybrid(space: Space, yd, x0, moving0, times, config: HybridConfig, 
         lo = hi = np.zeros(3)
     N = len(X)
     streams = streams or Streams(0, ("hybrid",))
-    gens = streams.chunk_generators(N, "hybrid")
+    rng_states = streams.chunk_states(N, "hybrid")
     bounds = chunk_bounds(N)
     flips = np.zeros((bounds.size - 1, 2), dtype=np.int64)
     stats = np.zeros((bounds.size - 1, 2), dtype=np.int64)
@@ -226,7 +227,7 @@ def simulate_hybrid(space: Space, yd, x0, moving0, times, config: HybridConfig, 
                     raise ReproInputError("the switching rates r_i(rho~ - y^d) must be finite and >= 0")
                 with threads_for(N):
                     _hybrid_step(step.kernel, mode, config.D, config.dt, X, moving, alive,
-                                 np.ascontiguousarray(q, dtype=np.float64), lo, hi, gens, bounds, flips, stats)
+                                 np.ascontiguousarray(q, dtype=np.float64), lo, hi, rng_states, bounds, flips, stats)
                 switches[done] = flips.sum(axis=0)
                 yd_at = np.where(moving, _target(yd, X), yd_at) if moving.any() else yd_at
                 done += 1

@@ -12,7 +12,10 @@ Neighbours come from a cell list: sources are sorted into cubic cells of side r 
 R^3; on S^2 the chord radius r = 2 sin(eps / 2) in the embedding cube [-1, 1]^3, since the
 geodesic distance is below eps exactly when the chord is below r), and each query scans, in the
 5 x 5 (or 3 x 3) columns of cells around it, the cells that the r-ball's chord through each
-column meets; the finer cells are used when the sources are dense.  Building is a counting sort, O(N); each query touches O(1) expected
+column meets; the finer cells are used when the sources are dense.  Building is a counting sort, O(N),
+that also lays the sources out in cell order; the queries are laid out the same way (or, when they
+are the sources, taken in the sources' order).  Each scanned run of sources is first filtered without
+branches, then the kernel is summed over the neighbours within r.  Each query touches O(1) expected
 neighbours at fixed density, so all N queries cost O(N).  Every query sums its neighbours in a
 fixed order on one thread, so the result does not depend on the thread count.
 
@@ -70,95 +73,105 @@ def normalization(eps: float, geometry: str = "euclidean") -> float:
     return 1.0 / _sphere_integral(float(eps))
 
 
-@nb.njit(cache=True)
-def _cell_coords(p, lo, h, n):
-    i = int((p[0] - lo[0]) / h)
-    j = int((p[1] - lo[1]) / h)
-    k = int((p[2] - lo[2]) / h)
-    return min(max(i, 0), n[0] - 1), min(max(j, 0), n[1] - 1), min(max(k, 0), n[2] - 1)
+@nb.njit(cache=True, inline="always")
+def _cell_of(x0, x1, x2, lo, h, n):
+    """The index (i n_1 + j) n_2 + k of the cell holding (x0, x1, x2), clamped to the grid."""
+    i = min(max(int((x0 - lo[0]) / h), 0), n[0] - 1)
+    j = min(max(int((x1 - lo[1]) / h), 0), n[1] - 1)
+    k = min(max(int((x2 - lo[2]) / h), 0), n[2] - 1)
+    return (i * n[1] + j) * n[2] + k
 
 
 @nb.njit(cache=True)
 def _cell_sort(pts, lo, h, n):
-    """Stable counting sort of points into cells: (order, start), point order[p] the p-th in cell
-    order, cell c = order[start[c]:start[c+1]]."""
+    """Stable counting sort of points into cells: (order, start, sorted points) with the p-th point in
+    cell order ``pts[order[p]]``, and cell c holding p in [start[c], start[c+1]).  Cells are numbered
+    with k fastest, so the column (i, j) of cells is one run of p as well."""
     m = pts.shape[0]
     ncell = n[0] * n[1] * n[2]
     cell = np.empty(m, np.int64)
-    count = np.zeros(ncell + 1, np.int64)
+    start = np.zeros(ncell + 1, np.int64)
     for q in range(m):
-        i, j, k = _cell_coords(pts[q], lo, h, n)
-        c = (i * n[1] + j) * n[2] + k
+        c = _cell_of(pts[q, 0], pts[q, 1], pts[q, 2], lo, h, n)
         cell[q] = c
-        count[c + 1] += 1
+        start[c + 1] += 1
     for c in range(ncell):
-        count[c + 1] += count[c]
-    start = count.copy()
-    fill = count[:-1].copy()
+        start[c + 1] += start[c]
+    fill = start[:-1].copy()
     order = np.empty(m, np.int64)
+    srt = np.empty((m, 3))
     for q in range(m):
-        c = cell[q]
-        order[fill[c]] = q
-        fill[c] += 1
-    return order, start
+        p = fill[cell[q]]
+        fill[cell[q]] = p + 1
+        order[p] = q
+        srt[p, 0] = pts[q, 0]
+        srt[p, 1] = pts[q, 1]
+        srt[p, 2] = pts[q, 2]
+    return order, start, srt
 
 
 @nb.njit(cache=True)
-def _build(src, lo, h, n):
-    """Counting sort of the sources into cells: (order, start, sorted sources) with cell c = [start[c], start[c+1])."""
-    m = src.shape[0]
-    order, start = _cell_sort(src, lo, h, n)
-    sorted_src = np.empty((m, 3))
-    for p in range(m):
-        for d in range(3):
-            sorted_src[p, d] = src[order[p], d]
-    return order, start, sorted_src
+def _widest_column(start, n):
+    """The most sources in one column (i, j) of cells."""
+    best = 0
+    for col in range(n[0] * n[1]):
+        best = max(best, start[(col + 1) * n[2]] - start[col * n[2]])
+    return best
 
 
-@nb.njit(cache=True)
-def _qorder(qry, lo, h, n):
-    """Queries sorted by cell (counting sort), so that neighbouring queries share cache lines."""
-    return _cell_sort(qry, lo, h, n)[0]
+#: queries per parallel task of ``_query`` (each task has its own scratch buffers)
+QUERY_BLOCK = 256
 
 
 @nb.njit(parallel=True, cache=True, fastmath=False)
-def _query(qry, qorder, qself, order, start, ssrc, lo, h, n, r, eps, sphere, reach, out):
-    """out[q] = sum over sources within r of the bump kernel (unnormalized); skips source qself[q]."""
+def _query(qry, qorder, qself, order, start, ssrc, lo, h, n, r, eps, sphere, reach, widest, out):
+    """out[qorder[t]] = sum over sources within r of qry[t] of the bump kernel (unnormalized), leaving out
+    source qself[qorder[t]].  Each scanned run of sources is first filtered without branches (the
+    squared distances within r and their indices, kept in order), then summed: the same terms in the
+    same order as a plain scan."""
     nq = qry.shape[0]
     r2 = r * r
     inv = 1.0 / eps
-    for t in nb.prange(nq):
-        q = qorder[t]
-        x0 = qry[q, 0]
-        x1 = qry[q, 1]
-        x2 = qry[q, 2]
-        i0 = int(np.floor((x0 - lo[0]) / h))
-        j0 = int(np.floor((x1 - lo[1]) / h))
-        acc = 0.0
-        skip = qself[q]
-        for i in range(max(i0 - reach, 0), min(i0 + reach + 1, n[0])):
-            ci = lo[0] + i * h
-            dx = max(ci - x0, x0 - ci - h, 0.0)
-            for j in range(max(j0 - reach, 0), min(j0 + reach + 1, n[1])):
-                cj = lo[1] + j * h
-                dy = max(cj - x1, x1 - cj - h, 0.0)
-                rest = r2 - dx * dx - dy * dy
-                if rest <= 0.0:
-                    continue  # the column misses the ball
-                dz = np.sqrt(rest)
-                ka = max(int(np.floor((x2 - dz - lo[2]) / h)), 0)
-                kb = min(int(np.floor((x2 + dz - lo[2]) / h)) + 1, n[2])
-                if ka >= kb:
-                    continue
-                base = (i * n[1] + j) * n[2]
-                for p in range(start[base + ka], start[base + kb]):
-                    d0 = ssrc[p, 0] - x0
-                    d1 = ssrc[p, 1] - x1
-                    d2 = ssrc[p, 2] - x2
-                    s = d0 * d0 + d1 * d1 + d2 * d2
-                    if s < r2:
-                        if order[p] == skip:
+    for blk in nb.prange((nq + QUERY_BLOCK - 1) // QUERY_BLOCK):
+        near = np.empty(widest)
+        at = np.empty(widest, np.int64)
+        for t in range(blk * QUERY_BLOCK, min((blk + 1) * QUERY_BLOCK, nq)):
+            x0 = qry[t, 0]
+            x1 = qry[t, 1]
+            x2 = qry[t, 2]
+            q = qorder[t]
+            skip = qself[q]
+            i0 = int(np.floor((x0 - lo[0]) / h))
+            j0 = int(np.floor((x1 - lo[1]) / h))
+            acc = 0.0
+            for i in range(max(i0 - reach, 0), min(i0 + reach + 1, n[0])):
+                ci = lo[0] + i * h
+                dx = max(ci - x0, x0 - ci - h, 0.0)
+                for j in range(max(j0 - reach, 0), min(j0 + reach + 1, n[1])):
+                    cj = lo[1] + j * h
+                    dy = max(cj - x1, x1 - cj - h, 0.0)
+                    rest = r2 - dx * dx - dy * dy
+                    if rest <= 0.0:
+                        continue  # the column misses the ball
+                    dz = np.sqrt(rest)
+                    ka = max(int(np.floor((x2 - dz - lo[2]) / h)), 0)
+                    kb = min(int(np.floor((x2 + dz - lo[2]) / h)) + 1, n[2])
+                    if ka >= kb:
+                        continue
+                    base = (i * n[1] + j) * n[2]
+                    hits = 0
+                    for p in range(start[base + ka], start[base + kb]):
+                        d0 = ssrc[p, 0] - x0
+                        d1 = ssrc[p, 1] - x1
+                        d2 = ssrc[p, 2] - x2
+                        s = d0 * d0 + d1 * d1 + d2 * d2
+                        near[hits] = s
+                        at[hits] = p
+                        hits += s < r2
+                    for e in range(hits):
+                        if order[at[e]] == skip:
                             continue
+                        s = near[e]
                         if sphere:
                             tt = 2.0 * np.arcsin(0.5 * np.sqrt(s)) * inv
                             u = tt * tt
@@ -166,7 +179,7 @@ def _query(qry, qorder, qself, order, start, ssrc, lo, h, n, r, eps, sphere, rea
                             u = s * inv * inv
                         if u < 1.0:
                             acc += np.exp(-1.0 / (1.0 - u))
-        out[q] = acc
+            out[q] = acc
 
 
 @dataclass(frozen=True, eq=False)
@@ -181,8 +194,8 @@ class BumpKDE:
     def __post_init__(self) -> None:
         require_choice("kernel geometry", self.geometry, GEOMETRIES)
         eps = require_positive_scalar("kernel width eps", self.eps)
-        src = np.ascontiguousarray(as_float_array("kernel sources", self.sources).reshape(-1, 3) if np.size(self.sources) == 0
-                                   else as_float_array("kernel sources", self.sources))
+        src = as_float_array("kernel sources", self.sources)
+        src = np.ascontiguousarray(src.reshape(-1, 3) if np.size(self.sources) == 0 else src)
         if src.ndim != 2 or src.shape[1] != 3:
             raise ReproInputError(f"kernel sources must have shape (n, 3); got {src.shape}")
         n_norm = require_count("the normalizing agent count N_p (n_norm)", self.n_norm, 1)
@@ -209,11 +222,11 @@ class BumpKDE:
             h = (volume / cap) ** (1.0 / 3.0)
         n = np.maximum(1, np.floor(span / h).astype(np.int64) + 1)
         h = float(max(h, float(np.max(span / n)) * (1 + 1e-12)))
-        order, start, ssrc = _build(src, lo, h, n)
+        order, start, ssrc = _cell_sort(src, lo, h, n)
         object.__setattr__(self, "sources", src)
         object.__setattr__(self, "eps", eps)
         object.__setattr__(self, "n_norm", n_norm)
-        object.__setattr__(self, "_grid", (lo, h, n, r, order, start, ssrc, reach))
+        object.__setattr__(self, "_grid", (lo, h, n, r, order, start, ssrc, reach, _widest_column(start, n)))
 
     @property
     def c(self) -> float:
@@ -228,11 +241,15 @@ class BumpKDE:
         ex = np.full(len(pts), -1, np.int64) if exclude is None else np.ascontiguousarray(exclude, dtype=np.int64)
         if ex.shape != (len(pts),):
             raise ReproInputError(f"exclude must have one entry per query point; got shape {ex.shape}")
-        lo, h, n, r, order, start, ssrc, reach = self._grid
+        lo, h, n, r, order, start, ssrc, reach, widest = self._grid
+        if pts.shape == ssrc.shape and np.array_equal(pts, self.sources):
+            qorder, qsorted = order, ssrc  # the queries are the sources: already sorted by cell
+        else:
+            qorder, _, qsorted = _cell_sort(pts, lo, h, n)  # neighbouring queries share cache lines
         out = np.empty(len(pts))
         with threads_for(len(pts) * 32):
-            _query(pts, _qorder(pts, lo, h, n), ex, order, start, ssrc, lo, h, n, r, self.eps, self.geometry == "sphere", reach,
-                   out)
+            _query(qsorted, qorder, ex, order, start, ssrc, lo, h, n, r, self.eps, self.geometry == "sphere", reach,
+                   widest, out)
         return out
 
     def __call__(self, points: np.ndarray, exclude: np.ndarray | None = None) -> np.ndarray:

@@ -35,6 +35,7 @@ from ..grid.operator import GeneratorA
 from ..timegrid import time_grid
 from .ensemble import progress_bar
 from .rng import Streams, chunk_bounds
+from .xoshiro import uniform
 
 RATES = ("exact", "ignore-a")
 
@@ -68,17 +69,17 @@ class JumpChain:
 
 
 @nb.njit(cache=True, inline="always")
-def _jump_for(node, t, q, indptr, indices, cum, rng):
+def _jump_for(node, t, q, indptr, indices, cum, rs):
     """Run the chain from ``node`` for time t; returns the node reached."""
     while True:
         qi = q[node]
         if qi <= 0.0:
             return node
-        tau = -np.log(1.0 - rng.random()) / qi
+        tau = -np.log(1.0 - uniform(rs)) / qi
         if tau > t:
             return node
         t -= tau
-        u = rng.random()
+        u = uniform(rs)
         s = indptr[node]
         e = indptr[node + 1]
         k = s
@@ -88,20 +89,20 @@ def _jump_for(node, t, q, indptr, indices, cum, rng):
 
 
 @nb.njit(parallel=True, cache=True)
-def _run_chain(nodes, active, t, q, indptr, indices, cum, gens, bounds):
+def _run_chain(nodes, active, t, q, indptr, indices, cum, rng_states, bounds):
     for ch in nb.prange(bounds.shape[0] - 1):
-        rng = gens[np.int64(ch)]
+        rs = rng_states[ch]
         for a in range(bounds[ch], bounds[ch + 1]):
             if active[a]:
-                nodes[a] = _jump_for(nodes[a], t, q, indptr, indices, cum, rng)
+                nodes[a] = _jump_for(nodes[a], t, q, indptr, indices, cum, rs)
 
 
 @nb.njit(parallel=True, cache=True)
-def _switch(nodes, moving, p_stop, p_start, gens, bounds):
+def _switch(nodes, moving, p_stop, p_start, rng_states, bounds):
     for ch in nb.prange(bounds.shape[0] - 1):
-        rng = gens[np.int64(ch)]
+        rs = rng_states[ch]
         for a in range(bounds[ch], bounds[ch + 1]):
-            u = rng.random()
+            u = uniform(rs)
             i = nodes[a]
             if moving[a]:
                 if u < p_stop[i]:
@@ -143,7 +144,7 @@ def linear_twin(op: GeneratorA, y0, times, n_agents: int, streams: Streams | Non
     streams = streams or Streams(0, ("lattice-twin",))
     chain = JumpChain.of(op, rates)
     nodes = _initial_nodes(streams.generator("initial"), g.w * y0, n)
-    gens = streams.chunk_generators(n, "jumps")
+    rng_states = streams.chunk_states(n, "jumps")
     bounds = chunk_bounds(n)
     active = np.ones(n, dtype=np.bool_)
     out = np.empty((ts.size, g.n), dtype=np.int64)
@@ -151,7 +152,8 @@ def linear_twin(op: GeneratorA, y0, times, n_agents: int, streams: Streams | Non
     with progress_bar(ts.size, "lattice twin", progress) as bar:
         for s, t in enumerate(ts):
             if t > now:
-                _run_chain(nodes, active, t - now, chain.q, chain.indptr, chain.indices, chain.cumprob, gens, bounds)
+                _run_chain(nodes, active, t - now, chain.q, chain.indptr, chain.indices, chain.cumprob, rng_states,
+                           bounds)
                 now = float(t)
             out[s] = np.bincount(nodes, minlength=g.n)
             bar.update(1)
@@ -207,8 +209,8 @@ def semilinear_twin(model, y1_0, y2_0, times, dt: float, n_agents: int, streams:
     start = rng0.choice(P.size, size=n, p=P / P.sum())
     nodes = (start % g.n).astype(np.int64)
     moving = start < g.n
-    gens_j = streams.chunk_generators(n, "jumps")
-    gens_s = streams.chunk_generators(n, "switch")
+    rng_jumps = streams.chunk_states(n, "jumps")
+    rng_switch = streams.chunk_states(n, "switch")
     bounds = chunk_bounds(n)
     chain = JumpChain.of(model.operator)
     out1 = np.empty((ts.size, g.n), dtype=np.int64)
@@ -221,7 +223,7 @@ def semilinear_twin(model, y1_0, y2_0, times, dt: float, n_agents: int, streams:
                 for kind, h in _substeps(scheme, span, max(1, int(ceil(span / dt * (1 - 1e-12))))):
                     if kind == "D":
                         if jumps:
-                            _run_chain(nodes, moving, h, chain.q, chain.indptr, chain.indices, chain.cumprob, gens_j,
+                            _run_chain(nodes, moving, h, chain.q, chain.indptr, chain.indices, chain.cumprob, rng_jumps,
                                        bounds)
                         y1 = diffusion_flow(model, y1, h)
                         continue
@@ -235,7 +237,7 @@ def semilinear_twin(model, y1_0, y2_0, times, dt: float, n_agents: int, streams:
                         with np.errstate(divide="ignore", invalid="ignore"):
                             p_stop = np.where((z2 > y2) & (y1 > 0), (z2 - y2) / y1, 0.0)
                             p_start = np.where((z2 < y2) & (y2 > 0), (y2 - z2) / y2, 0.0)
-                    _switch(nodes, moving, np.clip(p_stop, 0.0, 1.0), np.clip(p_start, 0.0, 1.0), gens_s, bounds)
+                    _switch(nodes, moving, np.clip(p_stop, 0.0, 1.0), np.clip(p_start, 0.0, 1.0), rng_switch, bounds)
                     y1, y2 = z1, z2
                 now = float(t)
             out1[s] = np.bincount(nodes[moving], minlength=g.n)

@@ -20,6 +20,7 @@ import numpy as np
 from .codes import HEISENBERG, Stepper, register_stepper
 from .coefficients import dv_df, f_gradient, f_value, u_factor, v_of_f
 from .sde import field_dot
+from .xoshiro import normal
 
 #: the kernel constant of this stepper (``repro.particles.codes``)
 NILMANIFOLD = 5
@@ -77,11 +78,11 @@ def step_nilmanifold(scheme, law, D, dt, x, xi, c, xp, grad, kind, params, ctr, 
 
 
 @nb.njit(parallel=True, cache=True)
-def run_nilmanifold(scheme, law, D, dt, nsteps, X, kind, params, ctr, lut, gens, bounds, nfields):
-    """``nsteps`` steps of every agent, chunk by chunk, one Generator per chunk (as ``_run_manifold``)."""
+def run_nilmanifold(scheme, law, D, dt, nsteps, X, kind, params, ctr, lut, rng_states, bounds, nfields):
+    """``nsteps`` steps of every agent, chunk by chunk, one random stream per chunk (as ``_run_manifold``)."""
     N, d = X.shape
     for ch in nb.prange(bounds.shape[0] - 1):
-        rng = gens[np.int64(ch)]
+        rs = rng_states[ch]
         x = np.empty(d)
         xp = np.empty(d)
         grad = np.empty(d)
@@ -91,8 +92,8 @@ def run_nilmanifold(scheme, law, D, dt, nsteps, X, kind, params, ctr, lut, gens,
             for a in range(bounds[ch], bounds[ch + 1]):
                 for k in range(d):
                     x[k] = X[a, k]
-                xi[0] = rng.standard_normal()
-                xi[1] = rng.standard_normal() if nfields > 1 else 0.0
+                xi[0] = normal(rs)
+                xi[1] = normal(rs) if nfields > 1 else 0.0
                 step_nilmanifold(scheme, law, D, dt, x, xi, c, xp, grad, kind, params, ctr, lut)
                 for k in range(d):
                     X[a, k] = xp[k]

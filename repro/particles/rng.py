@@ -1,12 +1,14 @@
-"""Random streams keyed by the task: one numpy Generator per chunk of agents.
+"""Random streams keyed by the task: one xoshiro256++ stream per chunk of agents.
 
 A stream is named by a *key* (a seed plus a tuple of words such as ``("sde", "run")``).  The
 key goes into a :class:`numpy.random.SeedSequence` as its spawn key, so every task draws from
 its own independent stream and the same key always gives the same numbers.  Agents are split
 into chunks of a fixed size (``CHUNK``, independent of the thread count); chunk ``k`` gets the
-Generator of ``SeedSequence(seed, spawn_key=key + (k,))``.  A compiled kernel processes each
-chunk on one thread in a fixed order, so results are identical whatever the number of
-threads.
+stream seeded by ``SeedSequence(seed, spawn_key=key + (k,))`` (``repro.particles.xoshiro``:
+the generator and its uniform and normal draws, compiled into the kernels).  A compiled kernel
+processes each chunk on one thread in a fixed order, so results are identical whatever the
+number of threads.  Serial tasks (initial positions, bootstrap draws) use a numpy Generator of
+the same key (:meth:`Streams.generator`).
 """
 
 from __future__ import annotations
@@ -15,11 +17,11 @@ import hashlib
 from dataclasses import dataclass
 
 import numpy as np
-from numba.typed import List
 
 from ..errors import ReproInputError, require_count
+from .xoshiro import Xoshiro256, seed_state
 
-#: agents per chunk (per Generator); fixed so that results never depend on the thread count
+#: agents per chunk (per stream); fixed so that results never depend on the thread count
 CHUNK = 512
 
 
@@ -65,14 +67,19 @@ class Streams:
         """One Generator for a serial task (initial positions, bootstrap draws ...)."""
         return np.random.Generator(np.random.PCG64(self.sequence(*parts)))
 
-    def chunk_generators(self, n_agents: int, *parts) -> List:
-        """A numba typed list with one Generator per chunk of ``CHUNK`` agents."""
+    def chunk_sequences(self, n_agents: int, *parts) -> list[np.random.SeedSequence]:
+        """The SeedSequence of every chunk of ``CHUNK`` agents: chunk k has the spawn key key + parts + (k,)."""
         n = require_count("number of agents", n_agents, minimum=1)
         base = self.words + tuple(_word(p) for p in parts)
-        out = List()
-        for k in range(n_chunks(n)):
-            out.append(np.random.Generator(np.random.PCG64(np.random.SeedSequence(int(self.seed), spawn_key=base + (k,)))))
-        return out
+        return [np.random.SeedSequence(int(self.seed), spawn_key=base + (k,)) for k in range(n_chunks(n))]
+
+    def chunk_states(self, n_agents: int, *parts) -> np.ndarray:
+        """The (chunks, 4) uint64 xoshiro256++ states of the kernels, one row per chunk, advanced in place."""
+        return np.stack([seed_state(q) for q in self.chunk_sequences(n_agents, *parts)])
+
+    def chunk_generators(self, n_agents: int, *parts) -> list[Xoshiro256]:
+        """The chunks' streams as Python handles (``Xoshiro256``: the kernels' draws, from fresh states)."""
+        return list(map(Xoshiro256, self.chunk_states(n_agents, *parts)))
 
 
 def n_chunks(n_agents: int) -> int:

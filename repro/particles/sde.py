@@ -34,7 +34,7 @@ left-invariant fields).  The stepper is chosen by the space's named code
 apply (the rotation is exact, so only v* matters); ``"exact"`` is for the boxes only.
 
 The time loop runs inside one compiled call per block of steps; agents are split into chunks
-with one Generator each (``repro.particles.rng``) and every chunk advances step by step in a
+with one random stream each (``repro.particles.rng``) and every chunk advances step by step in a
 fixed order, so the same seed gives the same paths for any thread count and any block size.
 """
 
@@ -54,6 +54,7 @@ from .reflection import (MAX_REFLECTIONS, REFLECTIONS, absorbed, advance, clip, 
                          land_on_face, mirror, velocity)
 from .rng import Streams, chunk_bounds
 from .threads import threads_for
+from .xoshiro import normal, step_normal
 
 SCHEMES = {"heun": 0, "midpoint": 1, "drift": 2, "exact": 3, "ito": 4}
 BOUNDARIES = {**REFLECTIONS, "absorb": 3}
@@ -289,19 +290,90 @@ def displace(space, mode, x, W, lo, hi, tmp, stats):
     return False
 
 
+@nb.njit(cache=True)
+def _run_box_fast(space, mode, scheme, D, sq, nsteps, X, alive, a0, a1, kind, params, ctr, lut, lo, hi, rs, st,
+                  st_pred):
+    """``nsteps`` steps of agents a0 .. a1 - 1 on scalars, the common case of ``_run_box`` (law b = a, a Heun,
+    midpoint or Ito step, a reflecting box), with the stream ``rs`` held in registers."""
+    h = 1.0 if scheme == 0 else 0.5
+    lo0, lo1, lo2 = lo[0], lo[1], lo[2]
+    hi0, hi1, hi2 = hi[0], hi[1], hi[2]
+    x = np.empty(3)
+    W = np.empty(3)
+    tmp = np.empty(3)
+    s0, s1, s2, s3 = rs[0], rs[1], rs[2], rs[3]
+    for _n in range(nsteps):
+        for a in range(a0, a1):
+            if not alive[a]:
+                continue
+            x0 = X[a, 0]
+            x1 = X[a, 1]
+            x2 = X[a, 2]
+            g0, s0, s1, s2, s3 = step_normal(s0, s1, s2, s3)
+            g1, s0, s1, s2, s3 = step_normal(s0, s1, s2, s3)
+            g2 = 0.0
+            if space == EUCLIDEAN:
+                g2, s0, s1, s2, s3 = step_normal(s0, s1, s2, s3)
+            v = v_of_f(0, D, f3(kind, params, ctr, lut, x0, x1, x2)) if kind != 0 else D
+            if scheme != 4 and kind != 0:
+                s = h * v * sq
+                if space == HEISENBERG:
+                    p0 = x0 + s * g0
+                    p1 = x1 + s * g1
+                    p2 = x2 + s * (x0 * g1 - x1 * g0)
+                else:
+                    p0 = x0 + s * g0
+                    p1 = x1 + s * g1
+                    p2 = x2 + s * g2
+                if not (lo0 <= p0 <= hi0 and lo1 <= p1 <= hi1 and lo2 <= p2 <= hi2):
+                    # the predictor follows the reflected path, so v is read where the agent goes
+                    x[0] = x0
+                    x[1] = x1
+                    x[2] = x2
+                    W[0] = p0 - x0
+                    W[1] = p1 - x1
+                    W[2] = p2 - x2
+                    advance(space, mode, x, W, 1.0, lo, hi, tmp, st_pred)
+                    p0 = x[0]
+                    p1 = x[1]
+                    p2 = x[2]
+                v1 = v_of_f(0, D, f3(kind, params, ctr, lut, p0, p1, p2))
+                v = 0.5 * (v + v1) if scheme == 0 else v1
+            s = v * sq
+            w0 = s * g0
+            w1 = s * g1
+            w2 = s * (x0 * g1 - x1 * g0) if space == HEISENBERG else s * g2
+            y0 = x0 + w0
+            y1 = x1 + w1
+            y2 = x2 + w2
+            if lo0 <= y0 <= hi0 and lo1 <= y1 <= hi1 and lo2 <= y2 <= hi2:
+                X[a, 0] = y0
+                X[a, 1] = y1
+                X[a, 2] = y2
+                continue
+            x[0] = x0
+            x[1] = x1
+            x[2] = x2
+            W[0] = w0
+            W[1] = w1
+            W[2] = w2
+            advance(space, mode, x, W, 1.0, lo, hi, tmp, st)
+            X[a, 0] = x[0]
+            X[a, 1] = x[1]
+            X[a, 2] = x[2]
+    rs[0], rs[1], rs[2], rs[3] = s0, s1, s2, s3
+
+
 @nb.njit(parallel=True, cache=True)
-def _run_box(space, mode, scheme, law, D, dt, nsteps, X, alive, region, lo, hi, kind, params, ctr, lut, gens, bounds,
-             stats, nfields, fast_paths):
+def _run_box(space, mode, scheme, law, D, dt, nsteps, X, alive, region, lo, hi, kind, params, ctr, lut, rng_states,
+             bounds, stats, nfields, fast_paths):
     N, d = X.shape
     m = 2 if space == HEISENBERG else d
     sq = np.sqrt(2.0 * dt)
     # the common case runs on scalars: law b = a, a Heun / midpoint / Ito step, a reflecting box
     fast = fast_paths and law == 0 and (scheme == 0 or scheme == 1 or scheme == 4) and mode != 3 and nfields >= m
-    h = 1.0 if scheme == 0 else 0.5
-    lo0, lo1, lo2 = lo[0], lo[1], lo[2]
-    hi0, hi1, hi2 = hi[0], hi[1], hi[2]
     for ch in nb.prange(bounds.shape[0] - 1):
-        rng = gens[np.int64(ch)]
+        rs = rng_states[ch]
         a0 = bounds[ch]
         a1 = bounds[ch + 1]
         x = np.empty(d)
@@ -312,105 +384,55 @@ def _run_box(space, mode, scheme, law, D, dt, nsteps, X, alive, region, lo, hi, 
         grad = np.empty(d)
         st = np.zeros(3, np.int64)
         st_pred = np.zeros(3, np.int64)
-        for _n in range(nsteps):
-            for a in range(a0, a1):
-                if not alive[a]:
-                    continue
-                if fast:
-                    x0 = X[a, 0]
-                    x1 = X[a, 1]
-                    x2 = X[a, 2]
-                    g0 = rng.standard_normal()
-                    g1 = rng.standard_normal()
-                    g2 = rng.standard_normal() if space == EUCLIDEAN else 0.0
-                    v = v_of_f(0, D, f3(kind, params, ctr, lut, x0, x1, x2)) if kind != 0 else D
-                    if scheme != 4 and kind != 0:
-                        s = h * v * sq
-                        if space == HEISENBERG:
-                            p0 = x0 + s * g0
-                            p1 = x1 + s * g1
-                            p2 = x2 + s * (x0 * g1 - x1 * g0)
-                        else:
-                            p0 = x0 + s * g0
-                            p1 = x1 + s * g1
-                            p2 = x2 + s * g2
-                        if not (lo0 <= p0 <= hi0 and lo1 <= p1 <= hi1 and lo2 <= p2 <= hi2):
-                            # the predictor follows the reflected path, so v is read where the agent goes
-                            x[0] = x0
-                            x[1] = x1
-                            x[2] = x2
-                            W[0] = p0 - x0
-                            W[1] = p1 - x1
-                            W[2] = p2 - x2
-                            advance(space, mode, x, W, 1.0, lo, hi, tmp, st_pred)
-                            p0 = x[0]
-                            p1 = x[1]
-                            p2 = x[2]
-                        v1 = v_of_f(0, D, f3(kind, params, ctr, lut, p0, p1, p2))
-                        v = 0.5 * (v + v1) if scheme == 0 else v1
-                    s = v * sq
-                    w0 = s * g0
-                    w1 = s * g1
-                    w2 = s * (x0 * g1 - x1 * g0) if space == HEISENBERG else s * g2
-                    y0 = x0 + w0
-                    y1 = x1 + w1
-                    y2 = x2 + w2
-                    if lo0 <= y0 <= hi0 and lo1 <= y1 <= hi1 and lo2 <= y2 <= hi2:
-                        X[a, 0] = y0
-                        X[a, 1] = y1
-                        X[a, 2] = y2
+        if fast:
+            _run_box_fast(space, mode, scheme, D, sq, nsteps, X, alive, a0, a1, kind, params, ctr, lut, lo, hi, rs, st,
+                          st_pred)
+        else:
+            for _n in range(nsteps):
+                for a in range(a0, a1):
+                    if not alive[a]:
                         continue
-                    x[0] = x0
-                    x[1] = x1
-                    x[2] = x2
-                    W[0] = w0
-                    W[1] = w1
-                    W[2] = w2
-                    advance(space, mode, x, W, 1.0, lo, hi, tmp, st)
-                    X[a, 0] = x[0]
-                    X[a, 1] = x[1]
-                    X[a, 2] = x[2]
-                    continue
-                for k in range(d):
-                    x[k] = X[a, k]
-                for i in range(m):
-                    xi[i] = rng.standard_normal()
-                for i in range(nfields, m):
-                    xi[i] = 0.0
-                if scheme == 3:
-                    if region[a] == -2:
-                        region[a] = ball_index(params, ctr, lut, x) if kind == 1 else -1
-                    if kind == 1:
-                        for i in range(m):
-                            c[i] = sq * xi[i]
-                        r = region[a]
-                        if r >= 0 and fast_paths:  # inside ball r: accept the step if it ends in the ball and the box
-                            vin = D / (params[0] * (1.0 + params[1]))
-                            velocity(space, x, c, W)
-                            e0 = x[0] + vin * W[0] - ctr[r, 0]
-                            e1 = x[1] + vin * W[1] - ctr[r, 1]
-                            e2 = x[2] + vin * W[2] - ctr[r, 2]
-                            if e0 * e0 + e1 * e1 + e2 * e2 < params[2] * params[2]:
-                                for k in range(d):
-                                    tmp[k] = x[k] + vin * W[k]
-                                if inside(tmp, lo, hi):
+                    for k in range(d):
+                        x[k] = X[a, k]
+                    for i in range(m):
+                        xi[i] = normal(rs)
+                    for i in range(nfields, m):
+                        xi[i] = 0.0
+                    if scheme == 3:
+                        if region[a] == -2:
+                            region[a] = ball_index(params, ctr, lut, x) if kind == 1 else -1
+                        if kind == 1:
+                            for i in range(m):
+                                c[i] = sq * xi[i]
+                            r = region[a]
+                            # inside ball r: accept the step if it ends in the ball and the box
+                            if r >= 0 and fast_paths:
+                                vin = D / (params[0] * (1.0 + params[1]))
+                                velocity(space, x, c, W)
+                                e0 = x[0] + vin * W[0] - ctr[r, 0]
+                                e1 = x[1] + vin * W[1] - ctr[r, 1]
+                                e2 = x[2] + vin * W[2] - ctr[r, 2]
+                                if e0 * e0 + e1 * e1 + e2 * e2 < params[2] * params[2]:
                                     for k in range(d):
-                                        X[a, k] = tmp[k]
-                                    continue
-                        region[a] = step_exact(space, mode, D, x, c, W, region[a], lo, hi, params, ctr, tmp, st)
+                                        tmp[k] = x[k] + vin * W[k]
+                                    if inside(tmp, lo, hi):
+                                        for k in range(d):
+                                            X[a, k] = tmp[k]
+                                        continue
+                            region[a] = step_exact(space, mode, D, x, c, W, region[a], lo, hi, params, ctr, tmp, st)
+                        else:
+                            for i in range(m):
+                                c[i] = D * sq * xi[i]
+                            velocity(space, x, c, W)
+                            advance(space, mode, x, W, 1.0, lo, hi, tmp, st)
                     else:
-                        for i in range(m):
-                            c[i] = D * sq * xi[i]
-                        velocity(space, x, c, W)
-                        advance(space, mode, x, W, 1.0, lo, hi, tmp, st)
-                else:
-                    step_box(scheme, space, mode, law, D, dt, x, xi, c, W, tmp, grad, kind, params, ctr, lut, lo, hi,
-                             st_pred)
-                    if displace(space, mode, x, W, lo, hi, tmp, st):
-                        alive[a] = False
-                        continue
-                for k in range(d):
-                    X[a, k] = x[k]
+                        step_box(scheme, space, mode, law, D, dt, x, xi, c, W, tmp, grad, kind, params, ctr, lut, lo,
+                                 hi, st_pred)
+                        if displace(space, mode, x, W, lo, hi, tmp, st):
+                            alive[a] = False
+                            continue
+                    for k in range(d):
+                        X[a, k] = x[k]
         for j in range(3):
             stats[ch, j] += st[j]
 
@@ -519,10 +541,10 @@ def step_manifold(scheme, space, law, D, dt, x, xi, c, xp, grad, R, kind, params
 
 
 @nb.njit(parallel=True, cache=True)
-def _run_manifold(space, scheme, law, D, dt, nsteps, X, kind, params, ctr, lut, gens, bounds, nfields):
+def _run_manifold(space, scheme, law, D, dt, nsteps, X, kind, params, ctr, lut, rng_states, bounds, nfields):
     N, d = X.shape
     for ch in nb.prange(bounds.shape[0] - 1):
-        rng = gens[np.int64(ch)]
+        rs = rng_states[ch]
         x = np.empty(d)
         xp = np.empty(d)
         grad = np.empty(d)
@@ -533,25 +555,26 @@ def _run_manifold(space, scheme, law, D, dt, nsteps, X, kind, params, ctr, lut, 
             for a in range(bounds[ch], bounds[ch + 1]):
                 for k in range(d):
                     x[k] = X[a, k]
-                xi[0] = rng.standard_normal()
-                xi[1] = rng.standard_normal() if nfields > 1 else 0.0
+                xi[0] = normal(rs)
+                xi[1] = normal(rs) if nfields > 1 else 0.0
                 step_manifold(scheme, space, law, D, dt, x, xi, c, xp, grad, R, kind, params, ctr, lut)
                 for k in range(d):
                     X[a, k] = xp[k]
 
 
-def _advance_block(step: Stepper, mode, scheme, law, config, n, X, alive, region, lo, hi, tgt, gens, bounds, stats,
-                   fast_paths):
+def _advance_block(step: Stepper, mode, scheme, law, config, n, X, alive, region, lo, hi, tgt, rng_states, bounds,
+                   stats, fast_paths):
     """n steps of every agent (one compiled call of the stepper's family)."""
     nf = 1 if config.fields == "first" else 1 << 20
     if step.family == "box":
         _run_box(step.kernel, mode, scheme, law, config.D, config.dt, n, X, alive, region, lo, hi, tgt.kind, tgt.params,
-                 tgt.centers, tgt.lut, gens, bounds, stats, nf, fast_paths)
+                 tgt.centers, tgt.lut, rng_states, bounds, stats, nf, fast_paths)
     elif step.run is None:
         _run_manifold(step.kernel, scheme, law, config.D, config.dt, n, X, tgt.kind, tgt.params, tgt.centers, tgt.lut,
-                      gens, bounds, nf)
+                      rng_states, bounds, nf)
     else:
-        step.run(scheme, law, config.D, config.dt, n, X, tgt.kind, tgt.params, tgt.centers, tgt.lut, gens, bounds, nf)
+        step.run(scheme, law, config.D, config.dt, n, X, tgt.kind, tgt.params, tgt.centers, tgt.lut, rng_states, bounds,
+                 nf)
 
 
 def simulate(space: Space, x0, times, config: SDEConfig, target=None, streams: Streams | None = None,
@@ -589,13 +612,14 @@ def simulate(space: Space, x0, times, config: SDEConfig, target=None, streams: S
     law = law_code(config.law, tgt)
     scheme = SCHEMES[config.scheme]
     if scheme == SCHEMES["exact"] and (not boxed or tgt.kind not in (KIND_CONSTANT, KIND_BALLS) or law != 0):
-        raise ReproInputError("scheme 'exact' needs a box, a piecewise-constant target (uniform or balls) and law 'diffusion'")
+        raise ReproInputError("scheme 'exact' needs a box, a piecewise-constant target (uniform or balls) "
+                              "and law 'diffusion'")
     times = time_grid(times, "snapshot times", strict=False)
     steps = whole_steps(times, config.dt)
     streams = streams or Streams(0, ("sde",))
     X = np.ascontiguousarray(X.copy())
     N = X.shape[0]
-    gens = streams.chunk_generators(N, "steps")
+    rng_states = streams.chunk_states(N, "steps")
     bounds = chunk_bounds(N)
     alive = np.ones(N, dtype=np.bool_)
     region = np.full(N, -2, dtype=np.int32)
@@ -611,8 +635,8 @@ def simulate(space: Space, x0, times, config: SDEConfig, target=None, streams: S
             while done < target_step:
                 n = min(block, target_step - done)
                 with threads_for(n * N):
-                    _advance_block(step, mode, scheme, law, config, n, X, alive, region, lo, hi, tgt, gens, bounds,
-                                   stats, bool(fast_paths))
+                    _advance_block(step, mode, scheme, law, config, n, X, alive, region, lo, hi, tgt, rng_states,
+                                   bounds, stats, bool(fast_paths))
                 done += n
                 bar.update(n * N)
             out[s] = X

@@ -24,6 +24,7 @@ from matplotlib.colors import Normalize
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.ticker import FuncFormatter, NullFormatter
+from mpl_toolkits.mplot3d.art3d import Poly3DCollection
 
 from . import figure as new_figure
 from . import style
@@ -233,10 +234,11 @@ def _sphere_surface(ax, density: Callable[[np.ndarray], np.ndarray], norm: Norma
     light = view + 0.6 * up - 0.3 * right
     light /= np.linalg.norm(light)
     rgba[..., :3] *= (0.75 + 0.25 * np.clip(centres @ light, 0.0, 1.0)).reshape(C.shape[:2])[..., None]
-    fc = np.zeros(V.shape[:2] + (4,))
-    fc[:-1, :-1] = rgba
-    ax.plot_surface(V[..., 0], V[..., 1], V[..., 2], facecolors=fc, rcount=n + 1, ccount=4 * n + 1, shade=False,
-                    linewidth=0, antialiased=False, zorder=1, rasterized=True)
+    # one quadrilateral per grid cell, with its colour as an array (plot_surface converts every
+    # face colour one by one, which made this the slowest step of drawing a figure)
+    quads = np.stack([V[:-1, :-1], V[1:, :-1], V[1:, 1:], V[:-1, 1:]], axis=2).reshape(-1, 4, 3)
+    ax.add_collection3d(Poly3DCollection(quads, facecolors=rgba.reshape(-1, 4), linewidths=0, antialiased=False,
+                                         zorder=1, rasterized=True))
     _triad(ax)
     ax.set_xlim(-1, 1)
     ax.set_ylim(-1, 1)

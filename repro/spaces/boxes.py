@@ -115,9 +115,7 @@ class EuclideanBox(CoordinateBox):
     def m(self) -> int:
         return self.ambient_dim
 
-    @property
-    def bracket_depth(self) -> int:
-        return 0
+    bracket_depth = 0
 
     @property
     def homogeneous_dimension(self) -> int:
@@ -167,17 +165,9 @@ class HeisenbergBox(CoordinateBox):
         x1, x2, _ = self.coords
         return [sp.Matrix([1, 0, -x2]), sp.Matrix([0, 1, x1])]
 
-    @property
-    def m(self) -> int:
-        return 2
-
-    @property
-    def bracket_depth(self) -> int:
-        return 1
-
-    @property
-    def homogeneous_dimension(self) -> int:
-        return 4
+    m = 2
+    bracket_depth = 1
+    homogeneous_dimension = 4
 
     def fields(self, x: np.ndarray) -> np.ndarray:
         x = np.atleast_2d(x)

@@ -127,26 +127,16 @@ class Nilmanifold(Space):
 
     name: str = field(init=False, default="nilmanifold")
 
-    @property
-    def dim(self) -> int:
-        return 3
-
-    @property
-    def ambient_dim(self) -> int:
-        return 3
-
-    @property
-    def m(self) -> int:
-        return 2
+    dim = 3
+    ambient_dim = 3
+    m = 2
 
     @property
     def volume(self) -> float:
         """Haar (Lebesgue) measure of the fundamental domain [0, 1)^3."""
         return 1.0
 
-    @property
-    def has_boundary(self) -> bool:
-        return False
+    has_boundary = False
 
     def _points(self, x) -> np.ndarray:
         x = np.atleast_2d(as_float_array("points of the nilmanifold", x))
@@ -195,15 +185,8 @@ class Nilmanifold(Space):
         """div X_i for Haar = Lebesgue measure: all zero (skew-adjoint fields)."""
         return COVER.divergences()
 
-    @property
-    def bracket_depth(self) -> int:
-        """X1, X2, [X1, X2] = 2 d3 span TM: depth 1."""
-        return 1
-
-    @property
-    def homogeneous_dimension(self) -> int:
-        """Q = 1 * 2 + 2 * 1 = 4 (Weyl law N(lambda) ~ lambda^2 / 64, module docstring)."""
-        return 4
+    bracket_depth = 1  # X1, X2, [X1, X2] = 2 d3 span TM: depth 1.
+    homogeneous_dimension = 4  # Q = 1 * 2 + 2 * 1 = 4 (Weyl law N(lambda) ~ lambda^2 / 64, module docstring).
 
     # --- measure --------------------------------------------------------------------------
     def quadrature(self, order: int) -> tuple[np.ndarray, np.ndarray]:

@@ -163,25 +163,11 @@ class SO3(Space):
         """``"so3-right-invariant"`` or ``"so3-left-invariant"``: the two have different steppers."""
         return f"so3-{self.convention}"
 
-    @property
-    def bracket_depth(self) -> int:
-        return 1
-
-    @property
-    def homogeneous_dimension(self) -> int:
-        return 4
-
-    @property
-    def dim(self) -> int:
-        return 3
-
-    @property
-    def ambient_dim(self) -> int:
-        return 9
-
-    @property
-    def m(self) -> int:
-        return 2
+    bracket_depth = 1
+    homogeneous_dimension = 4
+    dim = 3
+    ambient_dim = 9
+    m = 2
 
     @property
     def volume(self) -> float:
@@ -192,9 +178,7 @@ class SO3(Space):
     def unnormalized_volume(self) -> float:
         return HAAR_VOLUME
 
-    @property
-    def has_boundary(self) -> bool:
-        return False
+    has_boundary = False
 
     def _mul(self, B: np.ndarray, A: np.ndarray) -> np.ndarray:
         return B @ A if self.convention == "right-invariant" else A @ B

@@ -103,17 +103,9 @@ class Sphere(Space):
     name: str = field(init=False, default="sphere")
     normalized: bool = True
 
-    @property
-    def dim(self) -> int:
-        return 2
-
-    @property
-    def ambient_dim(self) -> int:
-        return 3
-
-    @property
-    def m(self) -> int:
-        return 2
+    dim = 2
+    ambient_dim = 3
+    m = 2
 
     @property
     def unnormalized_volume(self) -> float:
@@ -124,17 +116,9 @@ class Sphere(Space):
     def volume(self) -> float:
         return 1.0 if self.normalized else AREA
 
-    @property
-    def has_boundary(self) -> bool:
-        return False
-
-    @property
-    def bracket_depth(self) -> int:
-        return 1
-
-    @property
-    def homogeneous_dimension(self) -> int:
-        return 2
+    has_boundary = False
+    bracket_depth = 1
+    homogeneous_dimension = 2
 
     def as_coords(self, x: np.ndarray) -> np.ndarray:
         """Points of S^2 as rows (n, 3), with a one-line error for any other shape."""

@@ -187,7 +187,8 @@ def warm_up(modules: tuple[str, ...] = ()) -> dict[str, Any]:
 
 # --- backends ---------------------------------------------------------------------------------
 
-def _default_workers() -> int:
+def default_workers() -> int:
+    """The cores this process may run on (its CPU affinity)."""
     try:
         return len(os.sched_getaffinity(0))
     except AttributeError:  # not Linux
@@ -246,7 +247,7 @@ def dask_client(options: RunOptions, modules: tuple[str, ...]) -> Iterator[tuple
                                       f"(waited {options.connect_timeout:g} s)") from None
             info = {"backend": "scheduler", "scheduler": addr}
         else:
-            n = options.workers or _default_workers()
+            n = options.workers or default_workers()
             limit = _memory_limit(options, n)
             warm_up(modules)  # compile once here; the workers then load the kernels from numba's cache
             cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, memory_limit=limit,
