@@ -13,8 +13,9 @@ only_build_toc_files: true
 exclude_patterns: [_build, _generated, Thumbs.db, .DS_Store, "**.ipynb_checkpoints"]
 
 execute:
-  # executed at build time; the cache is cleared by `repro book` whenever the data or the
-  # package's code changed (the cache itself only knows the cells' code)
+  # executed at build time and kept in the jupyter-cache, which only knows the cells' code;
+  # `repro book` drops a page's cached execution when a file it read or the code it ran changed
+  # (repro.book.pages; the page_stamps extension below re-reads such a page)
   execute_notebooks: cache
   # seconds per cell; the slowest cells (errata evidence, the gap sweep) take well under a minute
   timeout: 1800
@@ -65,10 +66,12 @@ latex:
 
 sphinx:
   # book_fixes: de-duplicates a script that sphinx-thebe adds twice (see its docstring);
-  # offline_mathjax: serves MathJax from _static, so formulas render with no network
+  # offline_mathjax: serves MathJax from _static, so formulas render with no network;
+  # page_stamps: names the page to its kernel and re-reads the pages `repro book` invalidated
   local_extensions:
     book_fixes: _ext
     offline_mathjax: _ext
+    page_stamps: _ext
   config:
     # offline_mathjax writes the MathJax 2 configuration; MyST would write a MathJax 3 one
     myst_update_mathjax: false

@@ -6,7 +6,9 @@ The build takes several minutes (the checks, the quick reproduction and the benc
 generated first), so those tests are ``slow``.  Set ``REPRO_BOOK_HTML`` to the HTML folder of an
 existing build (``book/_build/html`` after ``repro book --quick``) to check that build instead
 of making a new one.  The other tests are fast: they exercise the HTML verification, the check
-report table and the command's errors on small synthetic inputs.
+report table, the command's errors, the caching decisions (the check report's cache entries,
+the page stamps that decide which pages execute again) and the end of every process a killed
+``repro book`` started, on small synthetic inputs.
 """
 
 from __future__ import annotations
@@ -167,6 +169,257 @@ def test_book_without_the_extra_fails_at_once_in_one_line(tmp_path):
     assert time.perf_counter() - t0 < 30 and not (tmp_path / "data").exists()  # no work was started
 
 
+# --- caching decisions: the check report, the page stamps (fast, on synthetic inputs) ----------------
+
+class _FakeRecord:
+    def __init__(self, check, space: str, run: int) -> None:
+        self.data = {"label": check.label, "part": check.part, "space": space, "passed": True, "run": run,
+                     "negative_control": {"caught": True}}
+
+    def to_json(self) -> dict:
+        return dict(self.data)
+
+
+@pytest.fixture
+def fake_checks(monkeypatch):
+    """Two check modules of two pairs each; run_pairs replaced by a recorder of what it was asked to run,
+    and the code of each module by a value the test sets."""
+    import theorems.registry as registry
+    import theorems.runner as runner
+    from repro.book import check_cache
+
+    checks = registry.load_all()
+    pairs = [(checks[k], sp) for k in ("chow/bracket-rank", "eq:reacp/admissible") for sp in ("euclidean", "sphere")]
+    ran: list[list[tuple[str, str]]] = []
+    code = {"theorems.chow": "a", "theorems.eq_reacp": "b"}
+
+    def run_pairs(todo, jobs=1, profile=None, progress=False):
+        ran.append([(c.key, sp) for c, sp in todo])
+        return [_FakeRecord(c, sp, len(ran)) for c, sp in todo]
+
+    monkeypatch.setattr(registry, "select", lambda labels, spaces, include_slow=True: list(pairs))
+    monkeypatch.setattr(runner, "run_pairs", run_pairs)
+    monkeypatch.setattr(check_cache, "module_code", lambda module: code[module])
+    monkeypatch.setattr(check_cache, "constant_pool", lambda: "pool")
+    return check_cache, ran, code
+
+
+def test_a_cached_check_module_is_reused_and_recomputed_when_its_code_changes(tmp_path, fake_checks):
+    check_cache, ran, code = fake_checks
+    first = check_cache.report(True, 1, tmp_path, "test")
+    assert len(ran) == 1 and len(ran[0]) == 4 and set(first.run) == {"theorems.chow", "theorems.eq_reacp"}
+    again = check_cache.report(True, 1, tmp_path, "test")
+    assert len(ran) == 1 and again.run == () and again.records == first.records  # nothing changed: all reused
+    code["theorems.eq_reacp"] = "b2"  # one check module's code changed: only its checks run
+    third = check_cache.report(True, 1, tmp_path, "test")
+    assert ran[-1] == [("eq:reacp/admissible", "euclidean"), ("eq:reacp/admissible", "sphere")]
+    assert third.run == ("theorems.eq_reacp",)
+    assert [r["run"] for r in third.records] == [1, 1, 2, 2]  # in the registry's order, the others from the cache
+    full = check_cache.report(False, 1, tmp_path, "test")  # the other mode has entries of its own
+    assert len(ran[-1]) == 4 and len(full.records) == 4
+
+
+def test_a_damaged_check_cache_entry_is_recomputed(tmp_path, fake_checks):
+    check_cache, ran, _ = fake_checks
+    first = check_cache.report(True, 1, tmp_path, "test")
+    entry = next(p for p in first.entries if p.name == "theorems.chow.json")
+    entry.write_bytes(entry.read_bytes()[:-20])  # truncated
+    check_cache.report(True, 1, tmp_path, "test")
+    assert ran[-1] == [("chow/bracket-rank", "euclidean"), ("chow/bracket-rank", "sphere")]
+    data = json.loads(entry.read_text())  # rewritten whole, with a sidecar that matches it
+    data["records"][0]["passed"] = False  # edited: its sidecar's hash no longer matches
+    entry.write_text(json.dumps(data))
+    assert check_cache.report(True, 1, tmp_path, "test").records[0]["passed"] is True
+    assert ran[-1][0] == ("chow/bracket-rank", "euclidean")
+    entry.with_name(entry.name + ".provenance.json").unlink()  # no sidecar: not trusted either
+    check_cache.report(True, 1, tmp_path, "test")
+    assert len(ran) == 4
+
+
+def test_a_check_modules_code_covers_the_modules_it_imports():
+    from repro.book.check_cache import _imported, _module_file
+
+    found = _imported("theorems.thm_stablin", _module_file("theorems.thm_stablin"))
+    assert {"theorems.cases", "theorems.registry", "theorems.strategies", "repro.grid.operator",
+            "repro.grid.spectrum"} <= found
+    assert not any(m.startswith(("numpy", "hypothesis")) for m in found)
+
+
+def _page_module(tmp_path: Path, body_f: str = "return 1", body_g: str = "return 2", top: str = "K = 3") -> Path:
+    path = tmp_path / "figs.py"
+    path.write_text(f'"""A module."""\n{top}\n\n\ndef f():\n    """F."""\n    {body_f}\n\n\n'
+                    f"def g():\n    {body_g}\n\n\n@staticmethod\ndef h():\n    return 4\n")
+    return path
+
+
+def _stamp(tmp_path: Path, modules: dict[str, list[int]], files: list[Path], opaque=None) -> dict:
+    from repro.book import pages
+    from repro.io import sha256_file
+
+    pending = {"page": "p", "env": {"A": "1"}, "python": __import__("platform").python_version(), "dists": {},
+               "files": {str(f): sha256_file(f) for f in files}, "dirs": {},
+               "modules": {p: {"sha256": sha256_file(p), "ran": ran} for p, ran in modules.items()},
+               "opaque": opaque}
+    return pages.finish(pending, "hash", tmp_path)
+
+
+def test_a_page_stamp_holds_until_what_the_page_read_or_ran_changes(tmp_path):
+    from repro.book import pages
+
+    mod = _page_module(tmp_path)
+    data = tmp_path / "data.json"
+    data.write_text("[1]")
+    stamp = _stamp(tmp_path, {str(mod): [5]}, [data])  # f (lines 5-7) ran, g did not
+    assert stamp["modules"][str(mod)]["leave_out"] == ["g"]  # h is decorated: never left out
+    env = {"A": "1"}
+    assert pages.why_stale(stamp, env) is None
+    _page_module(tmp_path, body_g="return 22")  # a function the page did not run
+    assert pages.why_stale(stamp, env) is None
+    _page_module(tmp_path, body_f="return 11")  # the function it ran
+    assert "code it ran" in pages.why_stale(stamp, env)
+    _page_module(tmp_path, top="K = 33")  # the module's top-level code
+    assert "code it ran" in pages.why_stale(stamp, env)
+    _page_module(tmp_path)
+    assert pages.why_stale(stamp, env) is None
+    assert "other data" in pages.why_stale(stamp, {"A": "2"})
+    data.write_text("[2]")
+    assert "data.json changed" in pages.why_stale(stamp, env)
+
+
+def test_a_figure_edit_stales_only_the_pages_that_drew_that_figure(tmp_path):
+    """With the real figure module: one page ran bi1, another so31; an edit inside bi1 stales the first only."""
+    import ast
+
+    from repro.book import pages
+
+    src = (Path(rb.ROOT) / "repro" / "plotting" / "figures.py").read_text()
+    mod = tmp_path / "figures.py"
+    mod.write_text(src)
+    plain = pages.plain_functions(ast.parse(src))
+    helpers = [fn.lineno for name, fn in plain.items() if name.startswith("_")]
+    drew = {page: _stamp(tmp_path, {str(mod): [plain[fig].lineno, *helpers]}, [])
+            for page, fig in (("brockett", "bi1"), ("so3", "so31"))}
+    bi1 = plain["bi1"]
+    first = bi1.body[1] if ast.get_docstring(bi1) is not None else bi1.body[0]
+    lines = src.splitlines(keepends=True)
+    lines.insert(first.lineno - 1, " " * first.col_offset + "_ = 0\n")  # one statement more inside bi1
+    mod.write_text("".join(lines))
+    assert "code it ran" in pages.why_stale(drew["brockett"], {"A": "1"})
+    assert pages.why_stale(drew["so3"], {"A": "1"}) is None
+
+
+def _cached_notebooks(cache_dir: Path, book: Path, names: list[str]) -> dict:
+    """Cache records of one-cell notebooks for the pages ``names``, by page."""
+    import nbformat
+    from jupyter_cache import get_cache
+    from jupyter_cache.base import CacheBundleIn
+
+    cache = get_cache(str(cache_dir))
+    records = {}
+    for name in names:
+        nb = nbformat.v4.new_notebook(cells=[nbformat.v4.new_code_cell(f"print({name!r})")],
+                                      metadata={"kernelspec": {"name": "python3", "display_name": "Python 3",
+                                                               "language": "python"}})
+        records[name] = cache.cache_notebook_bundle(CacheBundleIn(nb, str(book / f"{name}.md")), check_validity=False)
+    return records
+
+
+def test_page_invalidation_drops_exactly_the_pages_whose_inputs_changed(tmp_path):
+    pytest.importorskip("jupyter_cache")
+    from repro.book import pages
+    from repro.io import write_json_atomic
+
+    book = tmp_path / "book"
+    book.mkdir()
+    store = pages.PageStore(tmp_path / "_build")
+    recs = _cached_notebooks(store.cache, book, ["intro", "brockett", "so3"])
+    pks = {name: r.pk for name, r in recs.items()}
+    inputs = {name: tmp_path / f"{name}.json" for name in pks}
+    for f in inputs.values():
+        f.write_text("1")
+    env = {"A": "1"}
+    stamps = {str(r.pk): {**_stamp(tmp_path, {}, [inputs[name]]), "page": name, "hashkey": r.hashkey}
+              for name, r in recs.items()}
+    stamps[str(pks["so3"])]["hashkey"] = "another execution"  # not the stamp of this record
+    write_json_atomic(store.stamps, stamps)
+    inputs["brockett"].write_text("2")
+    decided = pages.invalidate(store, book, ["intro", "brockett", "so3", "models"], env)
+    assert decided.kept == ("intro",)
+    assert set(decided.stale) == {"brockett", "so3", "models"}  # changed input; no valid stamp; never executed
+    assert "brockett.json changed" in decided.stale["brockett"]
+    assert json.loads(store.reread.read_text()) == ["brockett", "models", "so3"]
+    left = {r.pk for r in pages._records(store)}
+    assert left == {pks["intro"]} and set(json.loads(store.stamps.read_text())) == {str(pks["intro"])}
+
+
+def test_adopt_stamps_the_records_a_build_made(tmp_path):
+    pytest.importorskip("jupyter_cache")
+    from repro.book import pages
+    from repro.io import write_json_atomic
+
+    book = tmp_path / "book"
+    book.mkdir()
+    store = pages.PageStore(tmp_path / "_build")
+    _cached_notebooks(store.cache, book, ["intro"])
+    before = pages.record_keys(store)
+    new = {name: r.pk for name, r in _cached_notebooks(store.cache, book, ["checks"]).items()}
+    data = tmp_path / "checks.json"
+    data.write_text("[]")
+    pending = _stamp(tmp_path, {}, [data])
+    write_json_atomic(store.pending / "checks.json", {**pending, "page": "checks", "modules": {}})
+    assert pages.adopt(store, book, before, tmp_path) == ["checks"]
+    stamps = json.loads(store.stamps.read_text())
+    assert list(stamps) == [str(new["checks"])]
+    assert stamps[str(new["checks"])]["files"] == {str(data): pending["files"][str(data)]}
+    assert not store.pending.exists()
+
+
+def test_the_recorder_notes_reads_listings_and_python_processes(tmp_path):
+    import cProfile
+
+    from repro.book.recorder import Recorder
+
+    root = tmp_path / "repo"
+    (root / "__pycache__").mkdir(parents=True)
+    (root / "a.txt").write_text("a")
+    rec = Recorder(cProfile.Profile(), root, "page", tmp_path / "build" / ".repro-pages")
+    rec.audit("open", (str(root / "a.txt"), "r", 0))
+    rec.audit("open", (str(root / "b.txt"), "w", 0))  # written, not read
+    rec.audit("open", (str(root / "__pycache__" / "x.pyc"), "rb", 0))  # a cache of code
+    rec.audit("open", (str(tmp_path / "elsewhere.txt"), "r", 0))  # outside the repository and the data
+    rec.audit("os.listdir", (str(root),))
+    frozen = {}
+    exec(compile("def read(rec, path):\n    rec.audit('open', (path, 'r', 0))\n",
+                 "<frozen importlib._bootstrap_external>", "exec"), frozen)
+    frozen["read"](rec, str(root / "c.py"))  # the import system reading code
+    assert rec.reads == {str(root / "a.txt")} and rec.listed == {str(root)}
+    rec.audit("subprocess.Popen", ("git", ["git", "status"], None, None))
+    assert rec.opaque is None
+    rec.audit("subprocess.Popen", (sys.executable, [sys.executable, "-c", "1"], None, None))
+    assert rec.opaque and sys.executable in rec.opaque
+
+
+def test_code_compiled_without_running_is_decorated():
+    """Page stamps leave out the plain functions that did not run; a function compiled by numba
+    (which runs without a Python frame) must therefore be decorated, never compiled by a call."""
+    import ast
+
+    compilers = {"jit", "njit", "vectorize", "guvectorize", "cfunc", "generated_jit", "stencil"}
+    found = []
+    for pkg in ("repro", "theorems"):
+        for path in sorted((Path(rb.ROOT) / pkg).rglob("*.py")):
+            tree = ast.parse(path.read_bytes())
+            decorators = {id(d) for n in ast.walk(tree) if isinstance(n, (ast.FunctionDef, ast.AsyncFunctionDef))
+                          for d in n.decorator_list}
+            for n in ast.walk(tree):
+                if isinstance(n, ast.Call) and id(n) not in decorators:
+                    f = n.func
+                    name = f.attr if isinstance(f, ast.Attribute) else getattr(f, "id", None)
+                    if name in compilers:
+                        found.append(f"{path.relative_to(rb.ROOT)}:{n.lineno}")
+    assert not found, found
+
+
 # --- children: none outlives repro book ----------------------------------------------------------
 
 def _alive(pid: int) -> bool:
@@ -218,22 +471,26 @@ linux_only = pytest.mark.skipif(not Path("/proc/self/stat").is_file(), reason="r
 @linux_only
 @pytest.mark.parametrize("sig", [signal.SIGKILL, signal.SIGTERM, signal.SIGINT], ids=lambda s: s.name)
 def test_a_killed_book_leaves_no_check_running(tmp_path, sig):
-    """``repro book`` is killed while its ``repro check`` child runs; the child ends with it."""
-    cmd = [sys.executable, "-m", "repro.cli", "book", "--quick", "--out", str(tmp_path / "out"),
+    """``repro book`` is killed while its check workers (spawned by ``theorems.runner``) run the
+    checks; the workers, and every other child, end with it."""
+    cmd = [sys.executable, "-m", "repro.cli", "book", "--quick", "--jobs", "2", "--out", str(tmp_path / "out"),
            "--data", str(tmp_path / "data")]
     book = subprocess.Popen(cmd, env=_book_extra(tmp_path, True), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     children: list[int] = []
 
-    def check_started() -> bool:  # a child that runs `repro check` (past its exec)
-        children[:] = [c for c in _children(book.pid) if b"check" in _cmdline(c)]
-        return bool(children)
+    def workers_started() -> bool:  # both check workers run (past their exec)
+        children[:] = _children(book.pid)
+        return sum(any(b"spawn_main" in arg for arg in _cmdline(c)) for c in children) == 2
+
+    def alive() -> list[int]:
+        return [c for c in children if _alive(c)]
 
     try:
-        assert _wait_until(check_started, 60), "repro book started no repro check"
-        (child,) = children
+        assert _wait_until(workers_started, 120), f"repro book started no check workers: {children}"
+        time.sleep(1.0)  # into the checks
         os.kill(book.pid, sig)
         book.wait(30)
-        assert _wait_until(lambda: not _alive(child), 15), f"repro check (pid {child}) outlived repro book ({sig.name})"
+        assert _wait_until(lambda: not alive(), 15), f"{alive()} outlived repro book ({sig.name})"
     finally:
         _end(book.pid, *children)
         book.wait()

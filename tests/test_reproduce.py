@@ -92,8 +92,8 @@ def test_the_band_rejects_a_changed_model(reference):
 def test_reproduce_uses_every_core_by_default_and_this_process_for_one(monkeypatch):
     """`repro reproduce` without --workers runs one Dask worker per available core (the outputs do
     not depend on it: test_integrity); one worker, given or the only core, is this process."""
-    from repro.commands.reproduce import local_workers
     from repro.sweep import runner
+    from repro.sweep.runner import local_workers
 
     monkeypatch.setattr(runner, "default_workers", lambda: 2)
     assert local_workers(None, None) == 2

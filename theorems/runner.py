@@ -5,9 +5,10 @@
 runs with one BLAS thread (OpenBLAS can split a kernel differently for different thread counts
 and change the last bits, see ``repro.sweep.threads``); with ``jobs > 1`` each worker also runs
 numba on one thread, so that N workers do not oversubscribe the cores (the particle kernels give the same paths for any
-thread count).  Workers are started with the ``spawn`` context and load the hypothesis profile
-of the parent.  The records come back in the order of the pairs, so a report differs between
-job counts only in the timing field :data:`TIMING_FIELDS` (wall seconds of each check).
+thread count).  Workers are started with the ``spawn`` context, load the hypothesis profile of
+the parent, and end as soon as the parent dies.  The records come back in the order of the
+pairs, so a report differs between job counts only in the timing field :data:`TIMING_FIELDS`
+(wall seconds of each check).
 
 **ETA.**  The bar's length is the sum of the checks' expected seconds, read from the table
 ``theorems/durations.json`` (seconds measured per check key and space; ``repro check
@@ -197,11 +198,31 @@ def import_local_modules() -> None:
 
 
 _WORKER: dict[str, Any] = {}
+#: seconds between two looks of a worker at its parent
+PARENT_POLL = 0.25
+
+
+def _watch_parent() -> None:
+    """End this worker as soon as its parent dies, however it dies (``kill -9`` included): a
+    daemon thread sees the worker re-parented and exits the process."""
+    from multiprocessing import parent_process
+
+    parent = parent_process()
+    pid = parent.pid if parent is not None and parent.pid is not None else os.getppid()
+
+    def watch() -> None:
+        while os.getppid() == pid:
+            time.sleep(PARENT_POLL)
+        os._exit(1)
+
+    threading.Thread(target=watch, daemon=True).start()
 
 
 def _init_worker(profile: str, events: Any) -> None:
-    """Worker start: the parent's hypothesis profile, one BLAS and one numba thread for its life;
-    ``events`` is the queue on which the worker says when each pair starts and ends."""
+    """Worker start: it ends with its parent (:func:`_watch_parent`); the parent's hypothesis
+    profile, one BLAS and one numba thread for its life; ``events`` is the queue on which the
+    worker says when each pair starts and ends."""
+    _watch_parent()
     os.environ["REPRO_PROFILE"] = profile
     _WORKER["events"] = events
     from repro.sweep.threads import single_threaded

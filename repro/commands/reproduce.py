@@ -28,29 +28,11 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    "the dist extra is installed, else this process); the outputs are the same for any N")
 
 
-def local_workers(workers: int | None, scheduler: str | None) -> int | None:
-    """The size of the local Dask cluster for ``--workers`` (None: run in this process).
-
-    Unset, it is one worker per available core, or this process when Dask (the dist extra) is not
-    installed; one worker (given or the only core) runs in this process, where no cluster would help.
-    """
-    from importlib.util import find_spec
-
-    from ..sweep.runner import default_workers
-
-    if scheduler is not None:
-        return None
-    if workers is None:
-        if find_spec("distributed") is None:
-            return None
-        workers = default_workers()
-    return workers if workers > 1 else None
-
-
 def main(args: argparse.Namespace) -> int:
     from ..errors import ReproInputError, require_output_dir, require_reachable_scheduler
     from ..section5 import Mode
     from ..section5.reproduce import manifest_summary, refresh_from_results, reproduce
+    from ..sweep.runner import local_workers
 
     if args.from_results is not None:
         if args.full or args.agents or args.seeds or args.scheduler or args.workers:

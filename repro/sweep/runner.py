@@ -195,6 +195,23 @@ def default_workers() -> int:
         return os.cpu_count() or 1
 
 
+def local_workers(workers: int | None, scheduler: str | None) -> int | None:
+    """The size of the local Dask cluster for ``--workers`` (None: run in this process).
+
+    Unset, it is one worker per available core, or this process when Dask (the dist extra) is not
+    installed; one worker (given or the only core) runs in this process, where no cluster would help.
+    """
+    from importlib.util import find_spec
+
+    if scheduler is not None:
+        return None
+    if workers is None:
+        if find_spec("distributed") is None:
+            return None
+        workers = default_workers()
+    return workers if workers > 1 else None
+
+
 def _memory_limit(options: RunOptions, workers: int) -> int:
     from dask.utils import parse_bytes
     from distributed.system import MEMORY_LIMIT
