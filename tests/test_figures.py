@@ -370,3 +370,28 @@ def test_bad_frames_are_rejected():
         with pytest.raises(ReproInputError, match=match) as exc:
             call()
         _one_line(exc)
+
+
+def test_sphere_surface_colours_each_face_by_the_density_at_it():
+    """Each face of the S^2 surface carries the colour of the density at that face (a two-colour
+    map, so the shading cannot blur which colour a face has); faces next to the cap's edge are
+    left out."""
+    from matplotlib.colors import ListedColormap, Normalize
+    from mpl_toolkits.mplot3d.art3d import Poly3DCollection
+
+    fig = plt.figure()
+    ax = fig.add_subplot(projection="3d")
+    F._sphere_surface(ax, lambda c: (c[:, 2] > 0.5).astype(float), Normalize(0.0, 1.0),
+                      ListedColormap(["red", "blue"]))
+    (coll,) = [c for c in ax.collections if isinstance(c, Poly3DCollection)]
+    # the faces and their colours in the order they were given (get_facecolor is in depth order)
+    centres = coll._faces.mean(axis=1)
+    centres /= np.linalg.norm(centres, axis=1, keepdims=True)
+    rgba = coll._facecolor3d
+    assert len(rgba) == len(centres) > 1000
+    clear = np.abs(centres[:, 2] - 0.5) > 0.05
+    cap = centres[:, 2] > 0.5
+    assert (cap & clear).sum() > 100 and (~cap & clear).sum() > 100
+    assert np.all(rgba[cap & clear, 2] > 0.5) and np.all(rgba[cap & clear, 0] == 0)
+    assert np.all(rgba[~cap & clear, 0] > 0.5) and np.all(rgba[~cap & clear, 2] == 0)
+    plt.close(fig)
