@@ -260,6 +260,32 @@ def test_density_from_stopped_and_self_count():
     np.testing.assert_allclose(every, BumpKDE(X, 0.3, 400)(X, np.arange(400)), rtol=1e-12)
 
 
+
+@pytest.mark.parametrize("where", ["box", "sphere"])
+def test_a_compiled_target_steps_as_the_same_target_called_from_python(where):
+    """The hybrid stepper runs all steps between snapshots in one compiled call when it can evaluate
+    y^d itself (a UnionTarget, or SphereCapsTarget through ``compiled_form``); a plain function of
+    points is called from Python after every step.  Both give the same run bit for bit, and the
+    moving count of every step agrees with the states at the snapshots."""
+    from repro.examples.run import SphereCapsTarget
+
+    if where == "box":
+        space, yd, eps, k = BROCKETT_BOX, brockett_balls(floor=0.0), 5.0, 500.0 * 400
+    else:
+        space, yd, eps, k = get_space("sphere"), SphereCapsTarget(), 0.1, 0.1
+    x0 = space.sample_uniform(np.random.default_rng(12), 400)
+    cfg = HybridConfig(0.02, eps, PaperLinear("left", k=k), PaperLinear("right", k=k), D=20.0 if where == "box" else 0.3)
+    times = [0.4, 1.0, 2.0]
+    compiled = simulate_hybrid(space, yd, x0, np.ones(400, bool), times, cfg, Streams(5, ("c",)))
+    called = simulate_hybrid(space, lambda x: yd(x), x0, np.ones(400, bool), times, cfg, Streams(5, ("c",)))
+    assert 0 < compiled.switches[:, 0].sum() and 0 < compiled.moving_count[-1] < 400  # agents stop, some still move
+    for name in ("positions", "moving", "alive", "moving_count", "switches"):
+        np.testing.assert_array_equal(getattr(compiled, name), getattr(called, name), err_msg=name)
+    steps = np.round(np.asarray(times) / cfg.dt).astype(int)
+    np.testing.assert_array_equal(compiled.moving_count[steps], compiled.moving.sum(axis=1))
+    np.testing.assert_array_equal(np.diff(compiled.moving_count), compiled.switches[:, 1] - compiled.switches[:, 0])
+
+
 # --------------------------------------------------------------- lattice twin ----
 
 def test_twin_rates_give_the_master_equation_of_A():

@@ -51,8 +51,17 @@ class SphereCapsTarget:
         """The caps (built once per target: the hybrid stepper evaluates y^d at every step)."""
         return sphere_caps()
 
+    @property
+    def scale(self) -> float:
+        """4 pi for the normalized area (|S^2| = 1), 1 for the area."""
+        return 4 * np.pi if self.normalized else 1.0
+
+    def compiled_form(self) -> tuple[UnionTarget, float]:
+        """(caps, scale): y^d = scale * caps, the form the hybrid kernels evaluate."""
+        return self.caps, self.scale
+
     def __call__(self, x: np.ndarray) -> np.ndarray:
-        return self.caps(x) * (4 * np.pi if self.normalized else 1.0)
+        return self.caps(x) * self.scale
 
 
 def brockett_target(cfg: ExampleConfig) -> UnionTarget:

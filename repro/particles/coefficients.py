@@ -186,10 +186,12 @@ def _ball_table(centers: np.ndarray, radius: float, lo: np.ndarray, hi: np.ndarr
     return lut, n, h
 
 
-def compile_target(target, lo=None, hi=None) -> CompiledTarget:
-    """The compiled form of ``target``: None (f = 1), a UnionTarget of balls, or a CosineTarget.
+def compile_target(target, lo=None, hi=None, bounded_below: bool = True) -> CompiledTarget:
+    """The compiled form of ``target``: None (f = 1), a UnionTarget of balls or caps, or a smooth target.
 
-    ``lo``/``hi`` (the box) size the cell table of a ball target.
+    ``lo``/``hi`` (the box) size the cell table of a ball target.  ``bounded_below`` (the SDE's
+    v = D / y^d needs it) refuses a union target with floor 0; the hybrid diffusion, which only
+    evaluates y^d, passes False.
     """
     if target is None or (isinstance(target, str) and target == "uniform"):
         return uniform(3 if lo is None else len(lo))
@@ -213,7 +215,7 @@ def compile_target(target, lo=None, hi=None) -> CompiledTarget:
         return CompiledTarget(KIND_ZONAL, np.array([1.0 / target.volume, target.alpha, *target.axis]), np.zeros((0, 3)),
                               np.zeros((1, 1), np.int32), target, "zonal", {"alpha": target.alpha, "axis": target.axis})
     if isinstance(target, UnionTarget) and target.kind == "cap":
-        if not target.floor > 0:
+        if bounded_below and not target.floor > 0:
             raise ReproInputError("the SDE needs a target bounded below (v = D / y^d); give the cap target a floor > 0")
         C = np.asarray(target.centers, dtype=np.float64)
         cosR = np.cos(target.radius)
@@ -222,7 +224,7 @@ def compile_target(target, lo=None, hi=None) -> CompiledTarget:
         return CompiledTarget(KIND_CAPS, np.array([target.c, target.floor, cosR]), C, np.zeros((1, 1), np.int32), target,
                               "caps", {"radius": target.radius, "floor": target.floor, "c": target.c, "caps": len(C)})
     if isinstance(target, UnionTarget):
-        if not target.floor > 0:
+        if bounded_below and not target.floor > 0:
             raise ReproInputError("the SDE needs a target bounded below (v = D / y^d); give the ball target a floor > 0")
         C = np.asarray(target.centers, dtype=np.float64)
         R = float(target.radius)

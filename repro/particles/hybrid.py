@@ -33,12 +33,14 @@ import numba as nb
 import numpy as np
 
 from ..errors import ReproInputError, as_float_array, require_choice, require_positive_scalar
-from ..semilinear.reactions import Reaction
+from ..semilinear.reactions import Reaction, _signed_rate
 from ..spaces import Space
+from ..targets import UnionTarget
 from ..timegrid import time_grid, whole_steps
 from .codes import EUCLIDEAN, HEISENBERG, STEPPERS, stepper
+from .coefficients import CompiledTarget, compile_target, f_value
 from .ensemble import progress_bar
-from .kde import BumpKDE
+from .kde import cell_list, cell_sums, normalization, search_radius
 from .reflection import REFLECTIONS, velocity
 from .rng import Streams, chunk_bounds
 from .sde import displace, rotate_point
@@ -74,6 +76,9 @@ class HybridConfig:
                 raise ReproInputError(f"{name} must be a repro.semilinear.reactions.Reaction; got {type(r).__name__}")
             if r.side != side:
                 raise ReproInputError(f"{name} must act on the {side} half-line; got side={r.side!r}")
+            if r._CODE == 0:
+                raise ReproInputError(f"{name} ({type(r).__name__}) has no compiled formula r(z); the switching "
+                                      "diffusion takes the reactions of repro.semilinear.reactions")
 
 
 @dataclass
@@ -98,10 +103,12 @@ class HybridRun:
 
 
 @nb.njit(parallel=True, cache=True)
-def _hybrid_step(space, mode, D, dt, X, moving, alive, q, lo, hi, rng_states, bounds, flips, stats):
-    """Switch with probability 1 - exp(-q dt), then move the moving agents one exact-flow step."""
+def _switch_and_move(space, mode, D, dt, X, moving, alive, q, lo, hi, rng_states, bounds, yd, yd_at, flips, stats):
+    """Steps (2) and (3): switch with probability 1 - exp(-q dt), then move the moving agents one
+    exact-flow step; y^d at a moved agent is re-evaluated when the kernels can (``yd[0] >= 0``)."""
     N, d = X.shape
     sq = D * np.sqrt(2.0 * dt)
+    kind, params, centers, lut, scale = yd
     for ch in nb.prange(bounds.shape[0] - 1):
         rs = rng_states[ch]
         x = np.empty(d)
@@ -142,28 +149,109 @@ def _hybrid_step(space, mode, D, dt, X, moving, alive, q, lo, hi, rng_states, bo
                 nrm = np.sqrt(xp[0] * xp[0] + xp[1] * xp[1] + xp[2] * xp[2])
                 for k in range(d):
                     X[a, k] = xp[k] / nrm
+            if kind >= 0:
+                yd_at[a] = f_value(kind, params, centers, lut, X[a]) * scale
         flips[ch, 0] = stops
         flips[ch, 1] = starts
         stats[ch, 0] += st[0]
         stats[ch, 1] += st[1]
 
 
+@nb.njit(cache=True)
+def _density(X, moving, alive, from_all, self_count, r, eps, sphere, weight, scale, out):
+    """Step (1): out = scale (weight sum_j K_eps(X_a, X_j)) at every agent (eq. kern, weight = c(eps) / N_p),
+    over the stopped alive agents (or all alive ones), leaving out each agent's own term unless
+    ``self_count``."""
+    N = X.shape[0]
+    idx = np.empty(N, np.int64)
+    m = 0
+    for a in range(N):
+        if alive[a] and (from_all or not moving[a]):
+            idx[m] = a
+            m += 1
+    if m == 0:
+        out[:] = 0.0
+        return
+    src = np.empty((m, 3))
+    exclude = np.full(N, -1, np.int64)
+    for j in range(m):
+        for k in range(3):
+            src[j, k] = X[idx[j], k]
+        if not self_count:
+            exclude[idx[j]] = j
+    sums = np.empty(N)
+    # m == N: the queries are the sources
+    cell_sums(cell_list(src, r, sphere), X, exclude, m == N, r, eps, sphere, sums)
+    for a in range(N):
+        out[a] = scale * (weight * sums[a])
+
+
+@nb.njit(cache=True)
+def _advance(steps, first, space, mode, D, dt, X, moving, alive, lo, hi, yd, yd_at, density, r1, r2, rng_states,
+             bounds, flips, stats, counts, switches):
+    """``steps`` Lie-splitting steps (module docstring), numbered from ``first``: step n records its
+    stops and restarts in ``switches[n]`` and the moving count after it in ``counts[n + 1]``.
+    Returns -1, or the number of the step whose rates r_i(rho~ - y^d) were negative or not finite
+    (before it moved anything)."""
+    N = X.shape[0]
+    from_all, self_count, r, eps, sphere, weight, scale = density
+    code1, p1 = r1
+    code2, p2 = r2
+    rho = np.empty(N)
+    q = np.empty(N)
+    for s in range(steps):
+        _density(X, moving, alive, from_all, self_count, r, eps, sphere, weight, scale, rho)
+        for a in range(N):
+            z = rho[a] - yd_at[a]
+            q[a] = _signed_rate(code1, z, p1) if moving[a] else _signed_rate(code2, z, p2)
+            if not (np.isfinite(q[a]) and q[a] >= 0.0):
+                return first + s
+        _switch_and_move(space, mode, D, dt, X, moving, alive, q, lo, hi, rng_states, bounds, yd, yd_at, flips, stats)
+        n = first + s
+        switches[n, 0] = flips[:, 0].sum()
+        switches[n, 1] = flips[:, 1].sum()
+        cnt = 0
+        for a in range(N):
+            cnt += moving[a]
+        counts[n + 1] = cnt
+    return -1
+
+
+def _rate_formula(r: Reaction) -> tuple[int, np.ndarray]:
+    """(code, parameters) of r(z) for the compiled ``_signed_rate``."""
+    return r._CODE, r._signed_params()
+
+
+def _density_args(config: HybridConfig, geometry: str, n_agents: int, scale: float) -> tuple:
+    """The arguments of ``_density``: sources, self term, search radius, eps, geometry, c(eps) / N_p, scale."""
+    return (config.density_from == "all", config.self_count, search_radius(config.eps, geometry), config.eps,
+            geometry == "sphere", normalization(config.eps, geometry) / n_agents, float(scale))
+
+
+def _compiled_yd(yd, lo: np.ndarray, hi: np.ndarray) -> tuple:
+    """y^d as the kernels evaluate it: (kind, params, centers, lut, scale) for a UnionTarget, a
+    CompiledTarget or an object whose ``compiled_form()`` gives (one of these, scale); kind -1 (a
+    Python function, evaluated between steps) otherwise."""
+    scale = 1.0
+    form = getattr(yd, "compiled_form", None)
+    if callable(form):
+        yd, scale = form()
+    if isinstance(yd, (UnionTarget, CompiledTarget)):
+        t = compile_target(yd, lo, hi, bounded_below=False)
+        return t.kind, t.params, t.centers, t.lut, float(scale)
+    return -1, np.zeros(1), np.zeros((0, 3)), np.zeros((1, 1), np.int32), 1.0
+
+
 def estimate_density(X: np.ndarray, moving: np.ndarray, config: HybridConfig, geometry: str,
                      alive: np.ndarray | None = None) -> np.ndarray:
     """rho~ at every agent (eq. kern) from the stopped agents (default) or all agents (N_p = N)."""
+    X = np.ascontiguousarray(X, dtype=np.float64)
     N = len(X)
-    alive = np.ones(N, dtype=bool) if alive is None else alive
-    src_mask = (~moving & alive) if config.density_from == "stopped" else alive
-    src_idx = np.flatnonzero(src_mask)
-    if src_idx.size == 0:
-        return np.zeros(N)
-    kde = BumpKDE(X[src_idx], config.eps, N, geometry)
-    exclude = np.full(N, -1, dtype=np.int64)
-    if not config.self_count:
-        pos = np.full(N, -1, dtype=np.int64)
-        pos[src_idx] = np.arange(src_idx.size)
-        exclude = pos
-    return kde(X, exclude)
+    alive = np.ones(N, dtype=np.bool_) if alive is None else np.asarray(alive, dtype=np.bool_)
+    out = np.empty(N)
+    with threads_for(N * 32):
+        _density(X, np.asarray(moving, dtype=np.bool_), alive, *_density_args(config, geometry, N, 1.0), out)
+    return out
 
 
 def simulate_hybrid(space: Space, yd, x0, moving0, times, config: HybridConfig, streams: Streams | None = None,
@@ -172,7 +260,9 @@ def simulate_hybrid(space: Space, yd, x0, moving0, times, config: HybridConfig, 
 
     ``yd`` is the target density, a function of points (e.g. a repro.targets.UnionTarget) with
     values for the space's reference measure (Lebesgue on the boxes; on S^2 the area or the
-    normalized area, as ``space.volume`` says).
+    normalized area, as ``space.volume`` says).  A target the kernels can evaluate (see
+    ``_compiled_yd``) lets every step between two snapshot times run in one compiled call; any
+    other function of points is called after every step.
     """
     step = stepper(space)
     if step.kde is None or step.family not in ("box", "rotation"):
@@ -200,7 +290,9 @@ def simulate_hybrid(space: Space, yd, x0, moving0, times, config: HybridConfig, 
         lo, hi = np.asarray(space.lo, float), np.asarray(space.hi, float)
     else:
         lo = hi = np.zeros(3)
+    yd_c = _compiled_yd(yd, lo, hi)
     N = len(X)
+    density = _density_args(config, geometry, N, scale)
     streams = streams or Streams(0, ("hybrid",))
     rng_states = streams.chunk_states(N, "hybrid")
     bounds = chunk_bounds(N)
@@ -215,24 +307,22 @@ def simulate_hybrid(space: Space, yd, x0, moving0, times, config: HybridConfig, 
     counts = np.empty(total + 1, dtype=np.int64)
     switches = np.zeros((total, 2), dtype=np.int64)
     counts[0] = int(moving.sum())
+    rates = _rate_formula(config.r1), _rate_formula(config.r2)
     done = 0
     with progress_bar(total * N, "hybrid agent-steps", progress) as bar:
         for s, target_step in enumerate(steps):
             while done < target_step:
-                with np.errstate(under="ignore"):  # kernel tails near the support edge underflow harmlessly
-                    rho = scale * estimate_density(X, moving, config, geometry, alive)
-                z = rho - yd_at
-                q = np.where(moving, config.r1(z), config.r2(z))
-                if not np.all(np.isfinite(q)) or q.min() < 0:
-                    raise ReproInputError("the switching rates r_i(rho~ - y^d) must be finite and >= 0")
-                with threads_for(N):
-                    _hybrid_step(step.kernel, mode, config.D, config.dt, X, moving, alive,
-                                 np.ascontiguousarray(q, dtype=np.float64), lo, hi, rng_states, bounds, flips, stats)
-                switches[done] = flips.sum(axis=0)
-                yd_at = np.where(moving, _target(yd, X), yd_at) if moving.any() else yd_at
-                done += 1
-                counts[done] = int(moving.sum())
-                bar.update(N)
+                n = target_step - done if yd_c[0] >= 0 else 1
+                with threads_for(N * 32):
+                    bad = _advance(n, done, step.kernel, mode, config.D, config.dt, X, moving, alive, lo, hi, yd_c,
+                                   yd_at, density, *rates, rng_states, bounds, flips, stats, counts, switches)
+                if bad >= 0:
+                    raise ReproInputError(f"the switching rates r_i(rho~ - y^d) must be finite and >= 0; "
+                                          f"they are not at step {bad} (t = {bad * config.dt:g})")
+                if yd_c[0] < 0 and moving.any():
+                    yd_at = np.where(moving, _target(yd, X), yd_at)
+                done += n
+                bar.update(n * N)
             out[s] = X
             out_m[s] = moving
             out_a[s] = alive

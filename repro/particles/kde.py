@@ -182,6 +182,72 @@ def _query(qry, qorder, qself, order, start, ssrc, lo, h, n, r, eps, sphere, rea
             out[q] = acc
 
 
+@nb.njit(cache=True)
+def _layout(src, r, sphere):
+    """The cells for sources ``src`` and search radius r: (lo, h, n, reach) (module docstring).
+
+    Cells have side h >= r / reach, so the (2 reach + 1)^2 columns around a query cover its r-ball
+    and each column is scanned only over the cells its chord of the ball meets.  The cell count is
+    capped at MAX_CELLS_PER_SOURCE per source (a narrow kernel in a wide box would otherwise allocate
+    (span / eps)^3 mostly empty cells): coarser cells only add distance checks.
+    """
+    m = src.shape[0]
+    lo = np.zeros(3)
+    span = np.zeros(3)
+    if sphere:
+        lo[:] = -1.0 - 1e-12
+        span[:] = 2.0 + 2e-12
+    elif m > 0:
+        for k in range(3):
+            a = src[0, k]
+            b = src[0, k]
+            for q in range(1, m):
+                a = min(a, src[q, k])
+                b = max(b, src[q, k])
+            lo[k] = a
+            span[k] = b - a
+    volume = max(span[0], r) * max(span[1], r) * max(span[2], r)
+    per_cell = m * r**3.0 / max(volume, 1e-300)
+    reach = 2 if per_cell > DENSE else 1
+    h = r / reach
+    cap = max(4096.0, MAX_CELLS_PER_SOURCE * m)
+    if volume / h**3.0 > cap:
+        h = (volume / cap) ** (1.0 / 3.0)
+    n = np.empty(3, np.int64)
+    widest_h = 0.0
+    for k in range(3):
+        n[k] = max(1, int(np.floor(span[k] / h)) + 1)
+        widest_h = max(widest_h, span[k] / n[k])
+    h = max(h, widest_h * (1 + 1e-12))
+    return lo, h, n, reach
+
+
+@nb.njit(cache=True)
+def cell_list(src, r, sphere):
+    """The cell list of the sources: (lo, h, n, reach, order, start, sorted sources, widest column)."""
+    lo, h, n, reach = _layout(src, r, sphere)
+    order, start, ssrc = _cell_sort(src, lo, h, n)
+    return lo, h, n, reach, order, start, ssrc, _widest_column(start, n)
+
+
+@nb.njit(cache=True)
+def cell_sums(grid, qry, exclude, queries_are_sources, r, eps, sphere, out):
+    """out[q] = sum over the sources within r of qry[q] of the bump kernel (unnormalized), leaving out
+    source ``exclude[q]``; the queries are laid out in cell order first (or, when they are the
+    sources, taken in the sources' order)."""
+    lo, h, n, reach, order, start, ssrc, widest = grid
+    if queries_are_sources:
+        _query(ssrc, order, exclude, order, start, ssrc, lo, h, n, r, eps, sphere, reach, widest, out)
+    else:
+        qorder, _, qsorted = _cell_sort(qry, lo, h, n)  # neighbouring queries share cache lines
+        _query(qsorted, qorder, exclude, order, start, ssrc, lo, h, n, r, eps, sphere, reach, widest, out)
+
+
+def search_radius(eps: float, geometry: str) -> float:
+    """The cell list's search radius: eps in R^3, the chord 2 sin(eps / 2) of the geodesic radius on S^2."""
+    return float(2.0 * np.sin(eps / 2.0)) if geometry == "sphere" else float(eps)
+
+
 @dataclass(frozen=True, eq=False)
 class BumpKDE:
     """rho~ = c(eps) (1/n_norm) sum_j K_eps(., x_j) over the ``sources``; ``n_norm`` is N_p."""
@@ -199,34 +265,12 @@ class BumpKDE:
         if src.ndim != 2 or src.shape[1] != 3:
             raise ReproInputError(f"kernel sources must have shape (n, 3); got {src.shape}")
         n_norm = require_count("the normalizing agent count N_p (n_norm)", self.n_norm, 1)
-        if self.geometry == "sphere":
-            if eps > pi:
-                raise ReproInputError(f"the geodesic kernel needs eps <= pi; got {eps}")
-            r = 2.0 * np.sin(eps / 2.0)
-            lo = np.full(3, -1.0 - 1e-12)
-            span = np.full(3, 2.0 + 2e-12)
-        else:
-            r = eps
-            lo = src.min(axis=0) if len(src) else np.zeros(3)
-            span = (src.max(axis=0) - lo) if len(src) else np.zeros(3)
-        per_cell = len(src) * r**3 / max(float(np.prod(np.maximum(span, r))), 1e-300)
-        reach = 2 if per_cell > DENSE else 1
-        # cells of side h >= r / reach: the (2 reach + 1)^2 columns around a query cover its r-ball;
-        # each column is scanned only over the cells its chord of the ball meets.  The cell count is
-        # capped at MAX_CELLS_PER_SOURCE per source (a narrow kernel in a wide box would otherwise
-        # allocate (span / eps)^3 mostly empty cells): coarser cells only add distance checks.
-        h = r / reach
-        cap = max(4096.0, MAX_CELLS_PER_SOURCE * len(src))
-        volume = float(np.prod(np.maximum(span, r)))
-        if volume / h**3 > cap:
-            h = (volume / cap) ** (1.0 / 3.0)
-        n = np.maximum(1, np.floor(span / h).astype(np.int64) + 1)
-        h = float(max(h, float(np.max(span / n)) * (1 + 1e-12)))
-        order, start, ssrc = _cell_sort(src, lo, h, n)
+        if self.geometry == "sphere" and eps > pi:
+            raise ReproInputError(f"the geodesic kernel needs eps <= pi; got {eps}")
         object.__setattr__(self, "sources", src)
         object.__setattr__(self, "eps", eps)
         object.__setattr__(self, "n_norm", n_norm)
-        object.__setattr__(self, "_grid", (lo, h, n, r, order, start, ssrc, reach, _widest_column(start, n)))
+        object.__setattr__(self, "_grid", cell_list(src, search_radius(eps, self.geometry), self.geometry == "sphere"))
 
     @property
     def c(self) -> float:
@@ -241,15 +285,11 @@ class BumpKDE:
         ex = np.full(len(pts), -1, np.int64) if exclude is None else np.ascontiguousarray(exclude, dtype=np.int64)
         if ex.shape != (len(pts),):
             raise ReproInputError(f"exclude must have one entry per query point; got shape {ex.shape}")
-        lo, h, n, r, order, start, ssrc, reach, widest = self._grid
-        if pts.shape == ssrc.shape and np.array_equal(pts, self.sources):
-            qorder, qsorted = order, ssrc  # the queries are the sources: already sorted by cell
-        else:
-            qorder, _, qsorted = _cell_sort(pts, lo, h, n)  # neighbouring queries share cache lines
+        same = pts.shape == self.sources.shape and np.array_equal(pts, self.sources)
         out = np.empty(len(pts))
         with threads_for(len(pts) * 32):
-            _query(qsorted, qorder, ex, order, start, ssrc, lo, h, n, r, self.eps, self.geometry == "sphere", reach,
-                   widest, out)
+            cell_sums(self._grid, pts, ex, same, search_radius(self.eps, self.geometry), self.eps,
+                  self.geometry == "sphere", out)
         return out
 
     def __call__(self, points: np.ndarray, exclude: np.ndarray | None = None) -> np.ndarray:
@@ -280,4 +320,4 @@ def brute_force(sources: np.ndarray, points: np.ndarray, eps: float, geometry: s
     return out
 
 
-__all__ = ["BumpKDE", "normalization", "bump_integral_r3", "brute_force", "GEOMETRIES"]
+__all__ = ["BumpKDE", "normalization", "bump_integral_r3", "brute_force", "search_radius", "GEOMETRIES"]
