@@ -3,6 +3,9 @@
 from __future__ import annotations
 
 import os
+import time
+from pathlib import Path
+from typing import Callable
 
 # small dense solves are faster, and reproducible to the last bit, on one BLAS thread
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
@@ -23,33 +26,83 @@ def _fp_errors_raise():
     np.seterr(**old)
 
 
-class QuickRuns:
-    """Quick runs of the Section V examples, each computed once per test session and shared by every
-    test file and every pytest-xdist worker (a file lock per run; the result is saved with its
-    provenance and verified when read back, as every result is)."""
+def _shared_root(tmp_path_factory) -> Path:
+    """The folder all workers of this session share (the parent of a pytest-xdist worker's temporary
+    folder is the session's)."""
+    base = tmp_path_factory.getbasetemp()
+    return base.parent if os.environ.get("PYTEST_XDIST_WORKER") else base
 
-    def __init__(self, root) -> None:
+
+class Once:
+    """Work computed once per test session and shared by every test file and every pytest-xdist worker:
+    ``once(name, build)`` calls ``build(path)`` unless another worker has, under a file lock per name
+    (a worker that finds the lock taken waits), and returns ``path``."""
+
+    def __init__(self, root: Path) -> None:
         self.root = root
         root.mkdir(parents=True, exist_ok=True)
 
-    def __call__(self, name: str, seed: int):
+    def __call__(self, name: str, build: Callable[[Path], object]) -> Path:
         import fcntl
 
-        from repro.examples import config, run_example
-        from repro.examples.results import ExampleResult
-
-        path = self.root / f"{name}-seed{seed}.npz"
-        with open(self.root / f"{name}-seed{seed}.lock", "w") as lock:
-            fcntl.flock(lock, fcntl.LOCK_EX)  # another worker computing this run: wait for it
-            if not path.exists():
-                with np.errstate(under="ignore"):  # the kernel estimate's bump underflows to 0 at its edge
-                    run_example(config(name, quick=True), seed=seed).save(path)
-        return ExampleResult.load(path)
+        path, done = self.root / name, self.root / f"{name}.done"
+        with open(self.root / f"{name}.lock", "w") as lock:
+            fcntl.flock(lock, fcntl.LOCK_EX)  # another worker building it: wait for it
+            if not done.exists():
+                build(path)
+                done.touch()
+        return path
 
 
 @pytest.fixture(scope="session")
-def quick_runs(tmp_path_factory) -> QuickRuns:
-    """The session's :class:`QuickRuns` (in the folder all workers of this session share: the parent of
-    a pytest-xdist worker's temporary folder is the session's)."""
-    base = tmp_path_factory.getbasetemp()
-    return QuickRuns((base.parent if os.environ.get("PYTEST_XDIST_WORKER") else base) / "quick-runs")
+def once(tmp_path_factory) -> Once:
+    """The session's :class:`Once`."""
+    return Once(_shared_root(tmp_path_factory) / "once")
+
+
+class QuickRuns:
+    """Quick runs of the Section V examples, each computed once per test session (:class:`Once`); the
+    result is saved with its provenance and verified when read back, as every result is."""
+
+    def __init__(self, once: Once) -> None:
+        self.once = once
+
+    def __call__(self, name: str, seed: int):
+        from repro.examples import config, run_example
+        from repro.examples.results import ExampleResult
+
+        def build(path: Path) -> None:
+            with np.errstate(under="ignore"):  # the kernel estimate's bump underflows to 0 at its edge
+                run_example(config(name, quick=True), seed=seed).save(path)
+
+        return ExampleResult.load(self.once(f"quick-{name}-seed{seed}.npz", build))
+
+
+@pytest.fixture(scope="session")
+def quick_runs(once) -> QuickRuns:
+    """The session's :class:`QuickRuns`."""
+    return QuickRuns(once)
+
+
+#: a run of at least this many tests on pytest-xdist workers compiles the kernels first (below)
+PRECOMPILE_MIN_TESTS = 100
+
+
+def pytest_collection_finish(session) -> None:
+    """On pytest-xdist workers, before any test: each worker compiles its share of the numba kernels
+    (``repro.precompile``) and waits for the others' shares, so that a fresh checkout compiles every
+    kernel once, not once per worker.  Only for runs of many tests (every worker collects them all,
+    so all decide alike); a worker that waits longer than 10 minutes goes on."""
+    worker, count = os.environ.get("PYTEST_XDIST_WORKER"), int(os.environ.get("PYTEST_XDIST_WORKER_COUNT", "1"))
+    if not worker or count < 2 or len(session.items) < PRECOMPILE_MIN_TESTS:
+        return
+    from repro.precompile import compile_share
+
+    root = _shared_root(session.config._tmp_path_factory) / "precompiled"
+    root.mkdir(parents=True, exist_ok=True)
+    compile_share(int(worker.removeprefix("gw")), count)
+    (root / f"{worker}.done").touch()
+    deadline = time.monotonic() + 600
+    while len(list(root.glob("*.done"))) < count and time.monotonic() < deadline:
+        time.sleep(0.1)
+

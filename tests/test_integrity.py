@@ -45,11 +45,10 @@ def outputs(folder: Path) -> dict[str, str]:
 
 
 @pytest.fixture(scope="session")
-def smoke(tmp_path_factory) -> Path:
-    """An uninterrupted smoke reproduction (in-process)."""
-    out = tmp_path_factory.mktemp("smoke") / "D"
-    reproduce(out, Mode(agents=10, seeds=1))
-    return out
+def smoke(once) -> Path:
+    """An uninterrupted smoke reproduction (in-process), made once for every worker; tests copy it
+    before they change anything."""
+    return once("smoke", lambda out: reproduce(out, Mode(agents=10, seeds=1)))
 
 
 # --- atomic writes -----------------------------------------------------------------------------------

@@ -71,6 +71,8 @@ class RunOptions:
     table_format: str = "auto"  # "auto" (Parquet if pyarrow is installed), "parquet" or "csv"
     progress_file: Any = None  # stream of the progress bar (default sys.stderr)
     allow_large: bool = False  # run a sweep above repro.sweep.config.MAX_TASKS tasks (--yes)
+    #: the kernel groups of repro.precompile the workers compile, each once, before the tasks (None: all)
+    kernels: tuple[str, ...] | None = None
 
     def __post_init__(self) -> None:
         if self.serial and self.scheduler:
@@ -172,17 +174,22 @@ def execute(payload: dict[str, Any], single: bool = True) -> dict[str, Any]:
     return out
 
 
-def warm_up(modules: tuple[str, ...] = ()) -> dict[str, Any]:
-    """Import the task modules and load (or compile, once, to numba's disk cache) the grid kernels."""
-    import scipy.sparse as sps
-
-    from ..grid.kernels import CSRMatVec
+def warm_up(modules: tuple[str, ...] = (), kernels: tuple[str, ...] | None = (), workers: tuple[str, ...] = (),
+            dask_worker: Any = None) -> dict[str, Any]:
+    """Import the task modules and compile (to numba's disk cache) or load this process's share of the
+    ``kernels`` (``repro.precompile``; None: all): on a Dask worker (``client.run`` passes it as
+    ``dask_worker``), the share of its address among ``workers``, so that workers started together
+    compile each kernel once."""
+    from ..precompile import compile_share
     from .tasks import load_all
 
     t0 = time.perf_counter()
     load_all(modules)
-    CSRMatVec(sps.identity(4, format="csr"))(np.ones(4))
-    return {"repro": __version__, "seconds": time.perf_counter() - t0}
+    index, count = 0, 1
+    if workers and dask_worker is not None and dask_worker.address in workers:
+        index, count = sorted(workers).index(dask_worker.address), len(workers)
+    compiled = compile_share(index, count, kernels) if kernels != () else {}
+    return {"repro": __version__, "seconds": time.perf_counter() - t0, "compiled": compiled}
 
 
 # --- backends ---------------------------------------------------------------------------------
@@ -266,14 +273,15 @@ def dask_client(options: RunOptions, modules: tuple[str, ...]) -> Iterator[tuple
         else:
             n = options.workers or default_workers()
             limit = _memory_limit(options, n)
-            warm_up(modules)  # compile once here; the workers then load the kernels from numba's cache
+            warm_up(modules, kernels=())  # the task modules import here
             cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, memory_limit=limit,
                                    dashboard_address=None, silence_logs=logging.CRITICAL, env=dict(WORKER_ENV))
             client = Client(cluster, set_as_default=False)
             info = {"backend": "local", "memory_limit_per_worker": limit}
     try:
         try:
-            warm = client.run(warm_up, modules)
+            addresses = tuple(client.scheduler_info()["workers"])
+            warm = client.run(warm_up, modules, options.kernels, addresses)
         except Exception as exc:  # a worker without the package, or without a task module
             raise ReproInputError(f"the Dask workers cannot run repro tasks ({type(exc).__name__}: {exc}); "
                                   "install this package (and any task module) on every worker") from None
