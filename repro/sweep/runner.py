@@ -291,6 +291,7 @@ def dask_client(options: RunOptions, modules: tuple[str, ...]) -> Iterator[tuple
         info["workers"] = len(warm)
         info["threads_per_worker"] = sorted({int(w["nthreads"]) for w in client.scheduler_info()["workers"].values()})
         info["warm_up_seconds_max"] = max(w["seconds"] for w in warm.values())
+        info["compiled"] = {k: v for w in warm.values() for k, v in w["compiled"].items()}
         yield client, info
     finally:
         with _quiet_distributed():
