@@ -7,7 +7,7 @@ import sys
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    from ..examples import NAMES
+    from ..examples.config import NAMES
 
     p.add_argument("example", metavar="EXAMPLE", help=f"one of: {', '.join(NAMES)}")
     p.add_argument("--full", action="store_true", help="the paper's number of agents")
