@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import os
 import subprocess
 import sys
 
@@ -85,3 +86,18 @@ def test_unknown_space_and_bad_density():
     with pytest.raises(ReproInputError, match="non-finite"):
         require_density("y0", [1.0, np.inf, 1.0, 1.0], w)
     assert np.allclose(require_density("y0", [1.0, 1.0, 1.0, 1.0], w), 1.0)
+
+
+def test_help_and_a_bad_argument_do_not_import_the_solvers():
+    """Every test, script and user that calls the command pays its start-up: parsing the command line
+    (every subcommand's arguments) must not import numba, scipy or the solvers."""
+    code = ("import sys\nfrom repro.cli import main\nfor argv in (['--help'], ['sweep', 'no-such.toml']):\n"
+            "    try:\n        main(argv)\n    except SystemExit:\n        pass\n"
+            "heavy = ('numba', 'scipy', 'matplotlib', 'repro.particles', 'repro.grid')\n"
+            "heavy = sorted(m for m in heavy if m in sys.modules)\n"
+            "print('heavy:' + ','.join(heavy))\n")
+    env = {k: v for k, v in os.environ.items() if k != "MPLBACKEND"}  # a set MPLBACKEND is validated by matplotlib
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env)
+    assert r.returncode == 0, r.stderr
+    assert "usage: repro" in r.stdout and "does not exist" in r.stderr  # both ran
+    assert r.stdout.strip().splitlines()[-1] == "heavy:", f"imported at start-up: {r.stdout.strip().splitlines()[-1]}"
