@@ -218,11 +218,31 @@ def _watch_parent() -> None:
     threading.Thread(target=watch, daemon=True).start()
 
 
-def _init_worker(profile: str, events: Any) -> None:
+#: a run of at least this many pairs compiles the kernels first, split between the workers (a smaller one
+#: compiles only what its checks call)
+PRECOMPILE_MIN_PAIRS = 100
+
+
+def _init_worker(profile: str, events: Any, started: Any = None, barrier: Any = None) -> None:
     """Worker start: it ends with its parent (:func:`_watch_parent`); the parent's hypothesis
     profile, one BLAS and one numba thread for its life; ``events`` is the queue on which the
-    worker says when each pair starts and ends."""
+    worker says when each pair starts and ends.  With ``started`` (a shared count) and ``barrier``,
+    the worker compiles its share of the numba kernels (``repro.precompile``), the n-th started
+    worker of ``barrier.parties`` the n-th share, and waits for the others' (at most 5 minutes)."""
     _watch_parent()
+    if started is not None and barrier is not None:
+        from threading import BrokenBarrierError
+
+        from repro.precompile import compile_share
+
+        with started.get_lock():
+            index = started.value
+            started.value += 1
+        compile_share(index % barrier.parties, barrier.parties)
+        try:
+            barrier.wait(timeout=300)
+        except BrokenBarrierError:
+            pass
     os.environ["REPRO_PROFILE"] = profile
     _WORKER["events"] = events
     from repro.sweep.threads import single_threaded
@@ -305,8 +325,10 @@ def _parallel(pairs: Sequence[tuple[Check, str]], jobs: int, profile: str, expec
     out: list[Record | None] = [None] * len(pairs)
     ctx = get_context("spawn")
     events = ctx.Queue()
-    with ProcessPoolExecutor(min(jobs, len(groups)), mp_context=ctx, initializer=_init_worker,
-                             initargs=(profile, events)) as pool:
+    workers = min(jobs, len(groups))
+    share = (ctx.Value("i", 0), ctx.Barrier(workers)) if len(pairs) >= PRECOMPILE_MIN_PAIRS else ()
+    with ProcessPoolExecutor(workers, mp_context=ctx, initializer=_init_worker,
+                             initargs=(profile, events, *share)) as pool:
         pending = {pool.submit(_work, [(i, pairs[i][0].key, pairs[i][1]) for i in groups[u]]) for u in order}
         try:
             while pending:
