@@ -105,4 +105,3 @@ def pytest_collection_finish(session) -> None:
     deadline = time.monotonic() + 600
     while len(list(root.glob("*.done"))) < count and time.monotonic() < deadline:
         time.sleep(0.1)
-
