@@ -203,3 +203,40 @@ def test_threaded_csr_matvec_is_scipy_bit_for_bit_for_any_thread_count():
             assert np.array_equal(CSRMatVec(M)(x), ref)
     finally:
         numba.set_num_threads(old)
+
+
+@pytest.mark.parametrize("scale", [0.05, 1.0, 7.0])
+def test_expm_action_is_scipys_expm_multiply_bit_for_bit(scale):
+    """The compiled Taylor loop of expm_action replays scipy's expm_multiply operation for operation,
+    with scipy's degree and step choices (also for a signed, non-Metzler matrix)."""
+    import scipy.sparse as sps
+    import scipy.sparse.linalg as spla
+
+    from repro.grid.stepping import expm_action
+
+    op = assemble(heisenberg_lattice(HeisenbergBox(), 1 / 6), a=1.5)
+    rng = np.random.default_rng(3)
+    y = rng.random(op.graph.n)
+    signed = (op.matrix + sps.random(op.graph.n, op.graph.n, density=0.01, random_state=4, format="csr")).tocsr()
+    for A in (-scale / op.rate * op.matrix, scale / op.rate * signed):
+        A = A.tocsr()
+        np.random.seed(5)
+        ours = expm_action(A, y)
+        np.random.seed(5)
+        np.testing.assert_array_equal(ours, spla.expm_multiply(A, y))
+
+
+def test_uniformization_compiled_loop_equals_the_python_loop():
+    """exp_step's one-call Poisson series (small grids) and its block loop give the same bits."""
+    import repro.grid.stepping as stepping
+
+    op = assemble(euclidean_box_graph(EuclideanBox(), 9), a=2.0)
+    y = np.random.default_rng(6).random(op.graph.n)
+    fast = exp_step(op, y, 3.0 / op.rate)
+    old = stepping.PARALLEL_MIN_NNZ
+    try:
+        stepping.PARALLEL_MIN_NNZ = 0  # every grid takes the block loop
+        slow = exp_step(op, y, 3.0 / op.rate)
+    finally:
+        stepping.PARALLEL_MIN_NNZ = old
+    np.testing.assert_array_equal(fast, slow)

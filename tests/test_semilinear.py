@@ -314,3 +314,28 @@ def test_comparison_table_reads_and_regenerates():
         for col in ("l1_error", "moving_fraction", "floor_limited_error"):
             tol = rtol[model] if col == "l1_error" else 1e-9
             assert np.allclose(rows[col], rows[col + "_stored"], rtol=tol, atol=1e-12), (model, col)
+
+
+def test_bordered_generators_equal_the_block_assembly():
+    """coupled_generator and forced_generator build their CSR directly: the same matrix as sps.bmat,
+    entry for entry, zero rates included."""
+    import scipy.sparse as sps
+
+    from repro.semilinear.linear_nonauto import coupled_generator, forced_generator
+    from repro.spaces import EuclideanBox
+
+    op = assemble(euclidean_box_graph(EuclideanBox(), 5))
+    n = op.graph.n
+    rng = np.random.default_rng(7)
+    a1, a2, f = rng.random(n), rng.random(n), rng.random(n)
+    a1[::3] = 0.0
+    f[::4] = 0.0
+    D1, D2 = sps.diags(a1), sps.diags(a2)
+    ref = sps.bmat([[-op.matrix - D1, D2], [D1, -D2]], format="csr")
+    ref_f = sps.bmat([[-op.matrix - sps.diags(a1), sps.csr_matrix(f.reshape(n, 1))],
+                      [sps.csr_matrix((1, n)), sps.csr_matrix((1, 1))]], format="csr")
+    for got, want in ((coupled_generator(op, a1, a2), ref), (forced_generator(op, a1, f), ref_f)):
+        want.eliminate_zeros()
+        got.eliminate_zeros()
+        assert got.shape == want.shape and abs(got - want).max() == 0.0
+        np.testing.assert_array_equal(got.toarray(), want.toarray())

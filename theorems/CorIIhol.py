@@ -4,11 +4,10 @@
 from __future__ import annotations
 
 import numpy as np
-import scipy.sparse.linalg as spla
 from hypothesis import strategies as st
 
 from repro.grid.operator import assemble
-from repro.grid.stepping import ImplicitEuler, exp_step
+from repro.grid.stepping import ImplicitEuler, exp_step, expm_action
 
 from .cases import Case
 from .controls import boundary_nodes, leaky
@@ -65,7 +64,7 @@ def mass(case: Case, control: bool) -> Outcome:
         if control:
             A = leaky(op.matrix, boundary_nodes(op), op.rate / 10)
             with np.errstate(under="ignore"):
-                ys = [spla.expm_multiply(-t * A, y0) for t in _times(op)]
+                ys = [expm_action(-t * A, y0) for t in _times(op)]
         else:
             ie = ImplicitEuler(op, dt=10.0 / op.rate)
             ys = [exp_step(op, y0, t) for t in _times(op)] + [ie.advance(y0, 10 * ie.dt)]

@@ -6,10 +6,10 @@ grows.  The intended equation y_t = -A_a^b y decays to f (see the errata)."""
 from __future__ import annotations
 
 import numpy as np
-import scipy.sparse.linalg as spla
 from hypothesis import strategies as st
 
 from repro.grid.operator import assemble
+from repro.grid.stepping import expm_action
 
 from .cases import Case
 from .registry import Outcome, register
@@ -31,7 +31,7 @@ def sign(case: Case, control: bool) -> Outcome:
         e0 = op.norm(y0 - op.equilibrium)
         G = op.matrix if control else -op.matrix
         with np.errstate(under="ignore"):
-            ys = [spla.expm_multiply(k / op.rate * G, y0) for k in (1.0, 2.0, 4.0)]
+            ys = [expm_action(k / op.rate * G, y0) for k in (1.0, 2.0, 4.0)]
         return max(op.norm(y - op.equilibrium) for y in ys) / e0
 
     ex = explore(st.tuples(coefficients(), coefficients(), densities()), measure, examples=6)

@@ -5,10 +5,10 @@ from __future__ import annotations
 
 import numpy as np
 import scipy.linalg as sla
-import scipy.sparse.linalg as spla
 from hypothesis import strategies as st
 
 from repro.grid.operator import assemble
+from repro.grid.stepping import expm_action
 
 from .cases import Case
 from .controls import negative_couplings, one_sided_mean
@@ -21,12 +21,12 @@ TITLE = "A_a^b is self-adjoint, with discrete spectrum in [0, inf); -A_a^b gener
 
 
 def trajectory(A, y, rate: float, decades: int = 3):
-    """T(t) y at t = 10^k / rate, k = 0..decades, by scipy's expm_multiply."""
+    """T(t) y at t = 10^k / rate, k = 0..decades, by scipy's expm_multiply (``expm_action``, bit for bit)."""
     out, t_prev, y_t = [], 0.0, y
     with np.errstate(under="ignore"):
         for k in range(decades + 1):
             t = 10.0**k / rate
-            y_t = spla.expm_multiply(-(t - t_prev) * A, y_t)
+            y_t = expm_action(-(t - t_prev) * A, y_t)
             out.append(y_t)
             t_prev = t
     return np.array(out)

@@ -36,6 +36,51 @@ def _csr_matvec_serial(indptr, indices, data, x, out):
     _rows(indptr, indices, data, x, out, 0, out.shape[0])
 
 
+@nb.njit(cache=True, fastmath=False)
+def _poisson_series(indptr, indices, data, y, weights, nblocks):
+    """``nblocks`` times y <- sum_k weights[k] P^k y (the uniformization loop of
+    ``repro.grid.stepping.exp_step``, one compiled call; the same operations in the same order)."""
+    n = y.shape[0]
+    out = y.copy()
+    term, nxt = np.empty(n), np.empty(n)
+    for _ in range(nblocks):
+        term[:] = out
+        out *= weights[0]
+        for k in range(1, weights.shape[0]):
+            _rows(indptr, indices, data, term, nxt, 0, n)
+            term, nxt = nxt, term
+            wk = weights[k]
+            for i in range(n):
+                out[i] += wk * term[i]
+    return out
+
+
+@nb.njit(cache=True, fastmath=False)
+def _taylor_series(indptr, indices, data, b, m_star, s, eta, tol):
+    """The Taylor loop of scipy's ``expm_multiply`` (``_expm_multiply_simple_core`` at t = 1,
+    Al-Mohy and Higham 2011, alg. 3.2) for the shifted CSR matrix, operation for operation."""
+    n = b.shape[0]
+    F = b.copy()
+    B = b.copy()
+    AB = np.empty(n)
+    for _ in range(s):
+        c1 = np.max(np.abs(B))
+        for j in range(m_star):
+            coeff = 1.0 / float(s * (j + 1))
+            _rows(indptr, indices, data, B, AB, 0, n)
+            for i in range(n):
+                B[i] = coeff * AB[i]
+                F[i] = F[i] + B[i]
+            c2 = np.max(np.abs(B))
+            if c1 + c2 <= tol * np.max(np.abs(F)):
+                break
+            c1 = c2
+        for i in range(n):
+            F[i] = eta * F[i]
+            B[i] = F[i]
+    return F
+
+
 #: below this many nonzeros a parallel region costs more than it saves
 PARALLEL_MIN_NNZ = 200_000
 

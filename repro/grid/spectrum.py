@@ -7,7 +7,9 @@ smoothed-aggregation AMG preconditioner (pyamg), never a dense solve.
 
 from __future__ import annotations
 
+from collections import OrderedDict
 from dataclasses import dataclass
+from typing import Any, Callable
 
 import numpy as np
 import scipy.sparse as sps
@@ -30,6 +32,41 @@ class Spectrum:
         return float(self.values[1])
 
 
+#: eigen-solves kept per process (:func:`_memo`)
+MEMO_SIZE = 64
+_MEMO: OrderedDict[tuple, tuple[np.ndarray, np.ndarray]] = OrderedDict()
+
+
+def _memo(
+    key: tuple,
+    solve: Callable[[], tuple[np.ndarray, np.ndarray]],
+    enough: Callable[[tuple[np.ndarray, np.ndarray]], bool] = lambda hit: True,
+) -> tuple[np.ndarray, np.ndarray]:
+    """The (values, vectors) of an eigen-solve, computed once per process for its exact inputs ``key``
+    (the solvers are deterministic); the arrays are read-only."""
+    hit = _MEMO.get(key)
+    if hit is None or not enough(hit):
+        hit = solve()
+        for arr in hit:
+            arr.flags.writeable = False
+        _MEMO[key] = hit
+        if len(_MEMO) > MEMO_SIZE:
+            _MEMO.popitem(last=False)
+    _MEMO.move_to_end(key)
+    return hit
+
+
+def _key(*arrays: Any) -> tuple:
+    """A hashable key of the exact inputs (arrays by their bytes)."""
+    return tuple(a.tobytes() if isinstance(a, np.ndarray) else a for a in arrays)
+
+
+def _dense(S: sps.csr_matrix, k: int) -> tuple[np.ndarray, np.ndarray]:
+    """All eigenvalues of S and the eigenvectors of the lowest max(k, 16)."""
+    vals, vecs = np.linalg.eigh(S.toarray())
+    return vals, vecs[:, : max(k, 16)].copy()
+
+
 def low_spectrum(op: GeneratorA, k: int = 8, method: str = "auto", tol: float = 1e-10) -> Spectrum:
     """The ``k`` smallest eigenpairs of A_a^b (k < number of nodes)."""
     require_choice("eigen method", method, ("auto", "dense", "shift-invert", "lobpcg"))
@@ -44,13 +81,18 @@ def low_spectrum(op: GeneratorA, k: int = 8, method: str = "auto", tol: float = 
     s = 1.0 / np.sqrt(m)  # symmetric form S = M^{-1/2} L M^{-1/2}
     S = (sps.diags(s) @ L @ sps.diags(s)).tocsr()
     if method == "dense":
-        vals, vecs = np.linalg.eigh(S.toarray())
+        vals, vecs = _memo(
+            _key("dense", n, S.indptr, S.indices, S.data), lambda: _dense(S, k), lambda hit: hit[1].shape[1] >= k
+        )
         vals, vecs = vals[:k], vecs[:, :k]
     elif method == "shift-invert":
         sigma = -1e-3 * float(np.median(S.diagonal()))
         v0 = np.sqrt(m) * (1.0 + 0.1 * np.cos(np.arange(n)))  # fixed start: reproducible results
         extra = min(n - 1, k + 6) - k  # a cluster cut by k can lose copies; compute past it
-        vals, vecs = spla.eigsh(S, k=k + extra, sigma=sigma, which="LM", tol=tol, v0=v0)
+        vals, vecs = _memo(
+            _key("shift-invert", n, k, tol, S.indptr, S.indices, S.data, v0),
+            lambda: spla.eigsh(S, k=k + extra, sigma=sigma, which="LM", tol=tol, v0=v0),
+        )
     else:
         import pyamg
 

@@ -4,7 +4,8 @@
   exp(-tA) = sum_k Poisson(k; q t) P^k with P = I - A/q >= 0 entrywise for q >= max A_ii.
   Every term is nonnegative, so positivity is exact (not merely to rounding), mass is kept to
   rounding (1^T W P = 1^T W), and the Poisson tail is truncated below ``tol``.
-  ``method="expm_multiply"`` uses scipy's truncated Taylor scheme instead.  Both cost about
+  ``method="expm_multiply"`` uses scipy's truncated Taylor scheme instead (:func:`expm_action`:
+  scipy's result bit for bit, its loop compiled, as is the uniformization loop).  Both cost about
   q t products with the matrix; a step above :data:`MAX_WORK` matrix-entry updates (about a
   minute) is refused with a one-line error rather than left to run for hours.
 * ``ImplicitEuler`` solves (I + dt A) y^{n+1} = y^n.  With z = a y this is the SPD system
@@ -16,6 +17,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import lru_cache
 from math import log, sqrt
 
 import numpy as np
@@ -30,7 +32,7 @@ from ..errors import (
     require_nonnegative_scalar,
     require_positive_scalar,
 )
-from .kernels import CSRMatVec
+from .kernels import PARALLEL_MIN_NNZ, CSRMatVec, _poisson_series, _taylor_series
 from .operator import GeneratorA
 
 #: largest q*t handled in one uniformization block (keeps Poisson weights well inside float range)
@@ -39,8 +41,9 @@ _BLOCK = 400.0
 MAX_WORK = 2e10
 
 
+@lru_cache(maxsize=2**12)
 def _poisson_weights(lam: float, tol: float) -> np.ndarray:
-    """Poisson(lam) probabilities for k = 0..K, with the tail beyond K below ``tol``."""
+    """Poisson(lam) probabilities for k = 0..K, with the tail beyond K below ``tol`` (cached, read-only)."""
     kmax = int(lam + 10.0 * sqrt(lam + 1.0) + 30)
     k = np.arange(kmax + 1)
     logp = -lam + k * log(lam) - gammaln(k + 1.0)
@@ -48,6 +51,7 @@ def _poisson_weights(lam: float, tol: float) -> np.ndarray:
         p = np.exp(logp)
     tail = 1.0 - np.cumsum(p)
     cut = int(np.searchsorted(-tail, -tol)) if np.any(tail < tol) else kmax
+    p.flags.writeable = False
     return p[: cut + 1]
 
 
@@ -93,10 +97,14 @@ def exp_step(op: GeneratorA, y: np.ndarray, t: float, method: str = "uniformizat
     A = op.matrix
     if method == "expm_multiply":
         with np.errstate(under="ignore"):
-            return spla.expm_multiply(-t * A, y)
+            return expm_action(-t * A, y)
     q, matvec = _uniformized(op)
     nblocks = _blocks(q * t)
     weights = _poisson_weights(q * t / nblocks, tol / nblocks)
+    if matvec.nnz < PARALLEL_MIN_NNZ:  # the loop below in one compiled call, bit for bit
+        out = _poisson_series(matvec.indptr, matvec.indices, matvec.data, y, weights, nblocks)
+        if np.isfinite(out).all():
+            return out  # else the loop below raises where numpy's floating-point checks say
     out = y.copy()
     term, nxt = np.empty_like(y), np.empty_like(y)
     with np.errstate(under="ignore"):  # far tails of a spreading density underflow harmlessly
@@ -108,6 +116,46 @@ def exp_step(op: GeneratorA, y: np.ndarray, t: float, method: str = "uniformizat
                 term, nxt = nxt, term
                 out += wk * term
     return out
+
+
+def expm_action(A: sps.spmatrix, b: np.ndarray) -> np.ndarray:
+    """exp(A) b for a sparse A and a vector b: ``scipy.sparse.linalg.expm_multiply(A, b)`` bit for bit
+    (scipy's choice of the Taylor degree m* and the steps s, then its Taylor loop compiled)."""
+    b = np.asarray(b)
+    plain = sps.issparse(A) and A.format == "csr" and A.dtype == np.float64 and b.ndim == 1 and b.dtype == np.float64
+    if _SCIPY_EXPM is None or not plain:
+        return spla.expm_multiply(A, b)
+    ident_like, trace, one_norm, NormInfo, fragment = _SCIPY_EXPM
+    state = np.random.get_state()  # scipy's norm estimates draw from the global stream
+    tol = 2.0**-53
+    mu = trace(A) / float(A.shape[0])
+    S = (A - mu * ident_like(A)).tocsr()
+    norm = one_norm(S)
+    m_star, s = (0, 1) if norm == 0 else fragment(NormInfo(1.0 * S, A_1_norm=norm, ell=2), 1, tol, ell=2)
+    eta = np.exp(mu / float(s))
+    F = _taylor_series(S.indptr, S.indices, S.data, b, int(m_star), int(s), float(eta), tol)
+    if np.isfinite(F).all():
+        return F
+    np.random.set_state(state)  # scipy's own run, with its floating-point errors, from the same stream
+    return spla.expm_multiply(A, b)
+
+
+def _scipy_expm_parts():
+    """The parts of scipy's ``expm_multiply`` that :func:`expm_action` reuses (None if not found)."""
+    try:
+        from scipy.sparse.linalg._expm_multiply import (
+            LazyOperatorNormInfo,
+            _exact_1_norm,
+            _fragment_3_1,
+            _ident_like,
+            _trace,
+        )
+    except ImportError:
+        return None
+    return _ident_like, _trace, _exact_1_norm, LazyOperatorNormInfo, _fragment_3_1
+
+
+_SCIPY_EXPM = _scipy_expm_parts()
 
 
 @dataclass

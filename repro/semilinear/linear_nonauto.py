@@ -107,25 +107,56 @@ class _Generator:
 def _propagate(M: sps.csr_matrix, y: np.ndarray, t: float, method: str) -> np.ndarray:
     """exp(t M) y by exp_step; uniformization requires M Metzler (off-diagonals >= 0)."""
     if method == "uniformization":
-        off = M - sps.diags(M.diagonal())
-        if off.nnz and off.data.min() < 0:
+        off = M.indices != np.repeat(np.arange(M.shape[0]), np.diff(M.indptr))
+        if np.any(M.data[off] < 0):
             raise ReproInputError("uniformization needs a Metzler generator (nonnegative rates and sources); use method='expm_multiply'")
     A = (-M).tocsr()
     A.sort_indices()
     return exp_step(_Generator(_Nodes(M.shape[0]), A, float(max(A.diagonal().max(), 0.0))), y, t, method=method)
 
 
+def _bordered(X: sps.csr_matrix, rows: np.ndarray, cols: np.ndarray, vals: np.ndarray, size: int) -> sps.csr_matrix:
+    """The size x size CSR matrix with X in its top-left corner and the entries (rows, cols, vals)
+    (sorted by row, then column; each to the right of X's columns in its row), zeros dropped:
+    what ``sps.bmat`` gives for these blocks, entry for entry, without its COO round trip."""
+    keep = vals != 0
+    rows, cols, vals = rows[keep], cols[keep], vals[keep]
+    lens = np.zeros(size, dtype=np.int64)
+    lens[: X.shape[0]] = np.diff(X.indptr)
+    indptr = np.zeros(size + 1, dtype=np.int64)
+    np.cumsum(lens + np.bincount(rows, minlength=size), out=indptr[1:])
+    idx = np.int32 if max(size, int(indptr[-1])) < 2**31 else np.int64
+    indices, data = np.empty(indptr[-1], dtype=idx), np.empty(indptr[-1])
+    xrows = np.repeat(np.arange(X.shape[0]), lens[: X.shape[0]])
+    at = indptr[xrows] + np.arange(X.nnz) - X.indptr[xrows]
+    indices[at], data[at] = X.indices, X.data
+    at = indptr[rows] + lens[rows] + np.arange(rows.size) - np.searchsorted(rows, rows)
+    indices[at], data[at] = cols, vals
+    return sps.csr_matrix((data, indices, indptr.astype(idx)), shape=(size, size))
+
+
+def _minus_a(op: GeneratorA, a: np.ndarray) -> sps.csr_matrix:
+    """-A - diag(a) (canonical CSR)."""
+    X = (-op.matrix - sps.diags(a)).tocsr()
+    X.sum_duplicates()
+    return X
+
+
 def coupled_generator(op: GeneratorA, a1: np.ndarray, a2: np.ndarray) -> sps.csr_matrix:
     """C = -bA + B of lem:Linffbnd as a 2n x 2n matrix: [[-A - a_1, a_2], [a_1, -a_2]]."""
-    D1, D2 = sps.diags(a1), sps.diags(a2)
-    return sps.bmat([[-op.matrix - D1, D2], [D1, -D2]], format="csr")
+    n = op.graph.n
+    i = np.arange(n)
+    rows = np.concatenate([i, np.repeat(n + i, 2)])
+    cols = np.concatenate([n + i, np.stack([i, n + i], axis=1).ravel()])
+    vals = np.concatenate([a2, np.stack([a1, -a2], axis=1).ravel()])
+    return _bordered(_minus_a(op, a1), rows, cols, vals, 2 * n)
 
 
 def forced_generator(op: GeneratorA, a: np.ndarray, f: np.ndarray) -> sps.csr_matrix:
     """[[-A - a, f], [0, 0]] on (e, 1): e_t = -A e - a e + f (lem:postimvar)."""
     n = op.graph.n
-    return sps.bmat([[-op.matrix - sps.diags(a), sps.csr_matrix(f.reshape(n, 1))],
-                     [sps.csr_matrix((1, n)), sps.csr_matrix((1, 1))]], format="csr")
+    i = np.arange(n)
+    return _bordered(_minus_a(op, a), i, np.full(n, n), np.asarray(f, dtype=np.float64), n + 1)
 
 
 def _breaks(knots: np.ndarray, times: np.ndarray) -> np.ndarray:

@@ -11,7 +11,7 @@ moving agents, y_2 that of stopped ones; only y_1 diffuses.  The target equilibr
 from __future__ import annotations
 
 from dataclasses import dataclass
-from functools import cached_property
+from functools import cached_property, lru_cache
 
 import numpy as np
 
@@ -20,6 +20,12 @@ from ..grid.graph import WeightedGraph
 from ..grid.norms import l1
 from ..grid.operator import GeneratorA, assemble
 from .reactions import Reaction
+
+
+@lru_cache(maxsize=16)
+def plain_operator(graph: WeightedGraph) -> GeneratorA:
+    """A_1^1 of ``graph``, assembled once per graph and shared by every closed loop on it (eq. clpPDEdsicon)."""
+    return assemble(graph)
 
 
 @dataclass(frozen=True, eq=False)
@@ -54,7 +60,7 @@ class ClosedLoop:
                 raise ReproInputError(f"{name} must act on the {side} half-line (side={side!r}); got side={r.side!r}")
         object.__setattr__(self, "yd", np.array(yd, dtype=np.float64))
         if self.operator is None:
-            object.__setattr__(self, "operator", assemble(self.graph))
+            object.__setattr__(self, "operator", plain_operator(self.graph))
 
     @property
     def n(self) -> int:
