@@ -92,16 +92,18 @@ def pytest_collection_finish(session) -> None:
     """On pytest-xdist workers, before any test: each worker compiles its share of the numba kernels
     (``repro.precompile``) and waits for the others' shares, so that a fresh checkout compiles every
     kernel once, not once per worker.  Only for runs of many tests (every worker collects them all,
-    so all decide alike); a worker that waits longer than 10 minutes goes on."""
+    so all decide alike); a worker that waits longer than 5 minutes goes on, and a worker started
+    to replace a crashed one (gw2 of 2, ...) takes the share of the one it replaces."""
     worker, count = os.environ.get("PYTEST_XDIST_WORKER"), int(os.environ.get("PYTEST_XDIST_WORKER_COUNT", "1"))
-    if not worker or count < 2 or len(session.items) < PRECOMPILE_MIN_TESTS:
+    factory = getattr(session.config, "_tmp_path_factory", None)  # absent with -p no:tmpdir
+    if not worker or count < 2 or factory is None or len(session.items) < PRECOMPILE_MIN_TESTS:
         return
     from repro.precompile import compile_share
 
-    root = _shared_root(session.config._tmp_path_factory) / "precompiled"
+    root = _shared_root(factory) / "precompiled"
     root.mkdir(parents=True, exist_ok=True)
-    compile_share(int(worker.removeprefix("gw")), count)
+    compile_share(int(worker.removeprefix("gw")) % count, count)
     (root / f"{worker}.done").touch()
-    deadline = time.monotonic() + 600
+    deadline = time.monotonic() + 300
     while len(list(root.glob("*.done"))) < count and time.monotonic() < deadline:
         time.sleep(0.1)
