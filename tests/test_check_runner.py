@@ -90,3 +90,20 @@ def test_a_job_count_below_one_is_a_one_line_error():
     out = subprocess.run([sys.executable, "-m", "repro.cli", "check", "chow/bracket-rank", "--jobs", "0"],
                          capture_output=True, text=True, timeout=120)
     assert out.returncode == 2 and "--jobs must be a whole number >= 1" in out.stderr
+
+
+def test_the_drawn_inputs_do_not_depend_on_what_was_imported(tmp_path):
+    """Hypothesis draws some values from a pool of literals of the local modules it has seen imported;
+    theorems.profiles pins that pool to the sources of repro and theorems, so a check draws the same
+    inputs alone, in the whole suite and in repro check.  A new local module's literals stay out."""
+    (tmp_path / "extra_literals_module.py").write_text("SEEDS = (918273645, 0.123456789, 'a-new-string')\n")
+    code = ("import sys\nimport theorems.profiles\n"
+            "from hypothesis.internal.conjecture.providers import _get_local_constants\n"
+            "before = sorted(map(repr, _get_local_constants().set_for_type('integer')))\n"
+            f"sys.path.insert(0, {str(tmp_path)!r})\nimport extra_literals_module\n"
+            "after = sorted(map(repr, _get_local_constants().set_for_type('integer')))\n"
+            "print(len(before), before == after, '918273645' in after)\n")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    size, same, leaked = r.stdout.split()
+    assert int(size) > 20 and same == "True" and leaked == "False"

@@ -67,4 +67,34 @@ def load(name: str | None = None, source: str = "--profile") -> str:
     return name
 
 
+def pin_constants() -> int:
+    """Pin the pool of literals hypothesis draws some values from to the literals of every source file
+    of ``repro`` and ``theorems``; the size of the pool.
+
+    Hypothesis (6.13x and later) builds that pool from the local modules in ``sys.modules`` when it
+    draws, so a check drew other inputs when run alone, in the whole test suite (whose test modules
+    are local too) or in ``repro check``.  Pinned, every process draws the same inputs for a check
+    whatever it imported.  A hypothesis without the pool is left as it is (0).
+    """
+    try:
+        from hypothesis.internal.conjecture import providers
+        from hypothesis.internal.constants_ast import Constants, _constants_from_source
+    except ImportError:
+        return 0
+    if not callable(getattr(providers, "_get_local_constants", None)):
+        return 0
+    import repro
+    import theorems
+
+    pool = Constants()
+    for pkg in (repro, theorems):
+        for path in sorted(Path(pkg.__file__).parent.rglob("*.py")):
+            pool |= _constants_from_source(path.read_bytes(), limit=True)
+    providers._local_constants = pool
+    providers._get_local_constants = lambda: pool
+    providers.CONSTANTS_CACHE.cache.clear()
+    return len(pool)
+
+
 load()  # ``repro check --profile NAME`` sets REPRO_PROFILE before this import, so the flag wins
+pin_constants()
