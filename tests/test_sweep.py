@@ -250,6 +250,8 @@ def test_local_cluster_gives_the_serial_table(decay, tmp_path):
     _, rec = _check_table(table, 8)
     assert rec["sweep"]["backend"] == "local" and rec["sweep"]["workers"] == 2
     assert rec["sweep"]["memory_limit_per_worker"] > 0
+    # a grid task declares the grid kernels only: the workers compiled (or loaded) those, nothing else
+    assert set(rec["sweep"]["compiled"]) == {"grid"}, rec["sweep"]["compiled"]
     assert "8/8" in r.stderr and "Traceback" not in r.stderr  # the bar ran to the end on stderr
     assert r.stdout.count("\n") == 1 and "8 computed" in r.stdout
 

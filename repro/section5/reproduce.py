@@ -152,13 +152,9 @@ def _rel(path: Path, out: Path) -> str:
     return path.resolve().relative_to(out.resolve()).as_posix()
 
 
-#: the kernel groups (repro.precompile) of the Section V runs: the workers compile each once before the runs
-KERNELS = ("box-sde", "manifold-sde", "hybrid")
-
-
 def _run_options(out: Path, scheduler: str | None, workers: int | None, progress: bool) -> RunOptions:
     return RunOptions(out=out, serial=not (scheduler or workers), scheduler=scheduler, workers=workers,
-                      progress=progress, kernels=KERNELS)
+                      progress=progress)
 
 
 def reproduce(out: str | Path, mode: Mode | None = None, *, refresh_data: bool = False, allow_dirty: bool = False,

@@ -29,6 +29,8 @@ from ..sweep.tasks import Param, task
 TASK = "section5-run"
 VERSION = "1"
 OUTPUTS = ("l1_end", "l1_floor", "agents", "wall")
+#: the kernel groups (repro.precompile) of the Section V runs: the Dask workers compile each once first
+KERNELS = ("box-sde", "manifold-sde", "hybrid")
 
 
 def code_fingerprint() -> str:
@@ -58,7 +60,7 @@ def run_spec(cfg: ExampleConfig, seed: int, mode: str) -> TaskSpec:
 @task(TASK, params={"config": Param(str, help="the example's configuration (canonical JSON)"),
                     "seed": Param(int, 0, "the run's seed"),
                     "mode": Param(str, "quick", "the reproduction mode (a label in the key)")},
-      outputs=OUTPUTS, version=VERSION, artifact=True)
+      outputs=OUTPUTS, version=VERSION, artifact=True, kernels=KERNELS)
 def section5_run(params: dict[str, Any], seed: np.random.SeedSequence) -> dict[str, Any]:
     """One seed of one Section V example; the result as NPZ bytes."""
     from ..examples.run import run_example

@@ -62,7 +62,7 @@ def example_config(params: dict):
     return cfg.with_(**changes)
 
 
-@task("section5-example", params=PARAMS, outputs=OUTPUTS, version="1")
+@task("section5-example", params=PARAMS, outputs=OUTPUTS, version="1", kernels=("box-sde", "manifold-sde", "hybrid"))
 def section5_example(params: dict, seed: np.random.SeedSequence) -> dict[str, float]:
     """One run of a Section V example; figures at the end of the horizon."""
     from ..examples import run_example

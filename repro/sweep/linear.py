@@ -86,7 +86,7 @@ def linear_operator(params: dict) -> tuple[GeneratorA, np.ndarray]:
     return assemble(g, fb.a, fb.b), yd
 
 
-@task("linear-gap", params=PARAMS, outputs=("gap", "nodes", "rate", "target_ratio"), version="1")
+@task("linear-gap", params=PARAMS, outputs=("gap", "nodes", "rate", "target_ratio"), version="1", kernels=("grid",))
 def linear_gap(params: dict, seed: np.random.SeedSequence) -> dict[str, float]:
     """Spectral gap lambda_1 of A_a^b for the floored Brockett target under a feedback law (thm:stablin).
 
@@ -100,7 +100,8 @@ def linear_gap(params: dict, seed: np.random.SeedSequence) -> dict[str, float]:
 
 
 @task("linear-decay", params={**PARAMS, "T": Param(float, 0.05, "final time", positive=True)},
-      outputs=("l1_0", "l1_T", "l2a_0", "l2a_T", "gap", "log_margin", "mass_defect", "min_density"), version="1")
+      outputs=("l1_0", "l1_T", "l2a_0", "l2a_T", "gap", "log_margin", "mass_defect", "min_density"), version="1",
+      kernels=("grid",))
 def linear_decay(params: dict, seed: np.random.SeedSequence) -> dict[str, float]:
     """Distance to the target at time T from a random initial density drawn with the task's seed (thm:stablin).
 

@@ -71,8 +71,6 @@ class RunOptions:
     table_format: str = "auto"  # "auto" (Parquet if pyarrow is installed), "parquet" or "csv"
     progress_file: Any = None  # stream of the progress bar (default sys.stderr)
     allow_large: bool = False  # run a sweep above repro.sweep.config.MAX_TASKS tasks (--yes)
-    #: the kernel groups of repro.precompile the workers compile, each once, before the tasks (None: all)
-    kernels: tuple[str, ...] | None = None
 
     def __post_init__(self) -> None:
         if self.serial and self.scheduler:
@@ -174,10 +172,10 @@ def execute(payload: dict[str, Any], single: bool = True) -> dict[str, Any]:
     return out
 
 
-def warm_up(modules: tuple[str, ...] = (), kernels: tuple[str, ...] | None = (), workers: tuple[str, ...] = (),
+def warm_up(modules: tuple[str, ...] = (), kernels: tuple[str, ...] = (), workers: tuple[str, ...] = (),
             dask_worker: Any = None) -> dict[str, Any]:
     """Import the task modules and compile (to numba's disk cache) or load this process's share of the
-    ``kernels`` (``repro.precompile``; None: all): on a Dask worker (``client.run`` passes it as
+    kernel groups ``kernels`` (``repro.precompile``): on a Dask worker (``client.run`` passes it as
     ``dask_worker``), the share of its address among ``workers``, so that workers started together
     compile each kernel once."""
     from ..precompile import compile_share
@@ -188,7 +186,7 @@ def warm_up(modules: tuple[str, ...] = (), kernels: tuple[str, ...] | None = (),
     index, count = 0, 1
     if workers and dask_worker is not None and dask_worker.address in workers:
         index, count = sorted(workers).index(dask_worker.address), len(workers)
-    compiled = compile_share(index, count, kernels) if kernels != () else {}
+    compiled = compile_share(index, count, kernels) if kernels else {}
     return {"repro": __version__, "seconds": time.perf_counter() - t0, "compiled": compiled}
 
 
@@ -247,7 +245,8 @@ def _quiet_distributed() -> Iterator[None]:
 
 
 @contextlib.contextmanager
-def dask_client(options: RunOptions, modules: tuple[str, ...]) -> Iterator[tuple[Any, dict[str, Any]]]:
+def dask_client(options: RunOptions, modules: tuple[str, ...],
+                kernels: tuple[str, ...] = ()) -> Iterator[tuple[Any, dict[str, Any]]]:
     """A distributed Client on a new local cluster or on ``options.scheduler``; with backend facts."""
     try:
         from distributed import Client, LocalCluster
@@ -273,7 +272,7 @@ def dask_client(options: RunOptions, modules: tuple[str, ...]) -> Iterator[tuple
         else:
             n = options.workers or default_workers()
             limit = _memory_limit(options, n)
-            warm_up(modules, kernels=())  # the task modules import here
+            warm_up(modules)  # the task modules import here
             cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, memory_limit=limit,
                                    dashboard_address=None, silence_logs=logging.CRITICAL, env=dict(WORKER_ENV))
             client = Client(cluster, set_as_default=False)
@@ -281,7 +280,7 @@ def dask_client(options: RunOptions, modules: tuple[str, ...]) -> Iterator[tuple
     try:
         try:
             addresses = tuple(client.scheduler_info()["workers"])
-            warm = client.run(warm_up, modules, options.kernels, addresses)
+            warm = client.run(warm_up, modules, kernels, addresses)
         except Exception as exc:  # a worker without the package, or without a task module
             raise ReproInputError(f"the Dask workers cannot run repro tasks ({type(exc).__name__}: {exc}); "
                                   "install this package (and any task module) on every worker") from None
@@ -307,7 +306,10 @@ def _run_serial(pending: list[TaskSpec], handle, single: bool = True) -> dict[st
 
 
 def _run_dask(pending: list[TaskSpec], handle, options: RunOptions, modules: tuple[str, ...]) -> dict[str, Any]:
-    with dask_client(options, modules) as (client, info):
+    from .tasks import get_task
+
+    kernels = tuple(sorted({k for spec in pending for k in get_task(spec.task, (spec.module,)).kernels}))
+    with dask_client(options, modules, kernels) as (client, info):
         from distributed import as_completed
 
         by_key = {}

@@ -119,6 +119,8 @@ class Task:
     module: str = field(default="")
     #: the task also returns arrays: ``{"outputs": {...}, "artifact": NPZ bytes}`` (kept in the cache)
     artifact: bool = False
+    #: the kernel groups of ``repro.precompile`` it calls (workers compile them before the tasks start)
+    kernels: tuple[str, ...] = ()
 
     def resolve(self, given: Mapping[str, Any], where: str = "") -> dict[str, Any]:
         """Every declared parameter: ``given`` values validated, the rest from the defaults."""
@@ -141,13 +143,14 @@ TASKS: Registry[Task] = Registry("task")
 
 
 def task(name: str, *, params: Mapping[str, Param | Any], outputs: tuple[str, ...] | None = None,
-         version: str = "1", description: str | None = None, artifact: bool = False):
+         version: str = "1", description: str | None = None, artifact: bool = False, kernels: tuple[str, ...] = ()):
     """Register ``fn(params, seed) -> dict[str, float]`` as the sweepable task ``name``.
 
     ``params`` maps each parameter to a :class:`Param`, or to a plain default value (its kind
     is then the value's type).  ``outputs`` (optional) are the names every call returns.
     ``artifact=True``: the function returns ``{"outputs": dict[str, float], "artifact": bytes}``
-    and the cache keeps the bytes beside the record (``tasks/<key>.npz``).
+    and the cache keeps the bytes beside the record (``tasks/<key>.npz``).  ``kernels`` names the
+    kernel groups of ``repro.precompile`` the task calls.
     """
 
     def deco(fn: Callable[[dict[str, Any], Any], Mapping[str, float]]):
@@ -159,7 +162,8 @@ def task(name: str, *, params: Mapping[str, Param | Any], outputs: tuple[str, ..
             raise ValueError(f"task {name!r}: outputs {clash} clash with the table's parameter columns")
         doc = description if description is not None else (fn.__doc__ or "").strip().split("\n\n")[0]
         TASKS.add(name, Task(name, fn, declared, tuple(outputs) if outputs is not None else None, str(version),
-                             " ".join(doc.split()), fn.__module__, artifact), same=lambda old, new: old.fn is new.fn)
+                             " ".join(doc.split()), fn.__module__, artifact, tuple(kernels)),
+                  same=lambda old, new: old.fn is new.fn)
         return fn
 
     return deco
