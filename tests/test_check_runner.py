@@ -107,3 +107,20 @@ def test_the_drawn_inputs_do_not_depend_on_what_was_imported(tmp_path):
     assert r.returncode == 0, r.stderr
     size, same, leaked = r.stdout.split()
     assert int(size) > 20 and same == "True" and leaked == "False"
+
+
+def test_the_pinned_pool_has_one_order_in_every_process(tmp_path):
+    """Hypothesis draws a constant by its position in the pool, so the pool's order must not depend on
+    the process: the same with other string hashing (PYTHONHASHSEED), and whether the pool was parsed
+    from the sources or read back from the storage folder."""
+    code = ("import theorems.profiles\nfrom hypothesis.internal.conjecture.providers import _get_local_constants\n"
+            "c = _get_local_constants()\n"
+            "print(repr([list(c.set_for_type(t)) for t in ('integer', 'float', 'bytes', 'string')]))\n")
+    runs = []
+    for seed in ("1", "2", "3"):  # the first parses the sources, the others read the stored pool
+        env = {**os.environ, "PYTHONHASHSEED": seed, "HYPOTHESIS_STORAGE_DIRECTORY": str(tmp_path / "hyp")}
+        r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env)
+        assert r.returncode == 0, r.stderr
+        runs.append(r.stdout)
+    assert len(list((tmp_path / "hyp" / "constant-pools").glob("*.json"))) == 1
+    assert runs[0] == runs[1] == runs[2] and len(runs[0]) > 1000

@@ -67,6 +67,41 @@ def load(name: str | None = None, source: str = "--profile") -> str:
     return name
 
 
+def _source_literals() -> dict[str, list]:
+    """The literals hypothesis would collect from every source file of ``repro`` and ``theorems``, as
+    sorted lists per type (floats as ``float.hex``, bytes as hex); kept in the storage folder, keyed
+    by a hash of the sources, since parsing them all takes most of a second."""
+    import hashlib
+    import json
+
+    from hypothesis.internal.constants_ast import Constants, _constants_from_source
+
+    import repro
+    import theorems
+    from repro.io import write_text_atomic
+
+    sources = [p for pkg in (repro, theorems) for p in sorted(Path(pkg.__file__).parent.rglob("*.py"))]
+    texts = [p.read_bytes() for p in sources]
+    digest = hashlib.sha256()
+    for p, text in zip(sources, texts):
+        digest.update(f"{p.parent.name}/{p.name}".encode() + b"\0" + text + b"\0")
+    cache = storage_folder() / "constant-pools" / f"{digest.hexdigest()[:24]}.json"
+    try:
+        return json.loads(cache.read_text())
+    except (OSError, ValueError):
+        pass
+    pool = Constants()
+    for text in texts:
+        pool |= _constants_from_source(text, limit=True)
+    found = {"integers": sorted(pool.integers), "floats": sorted(float.hex(x) for x in pool.floats),
+             "bytes": sorted(x.hex() for x in pool.bytes), "strings": sorted(pool.strings)}
+    try:
+        write_text_atomic(cache, json.dumps(found))
+    except OSError:
+        pass
+    return found
+
+
 def pin_constants() -> int:
     """Pin the pool of literals hypothesis draws some values from to the literals of every source file
     of ``repro`` and ``theorems``; the size of the pool.
@@ -74,22 +109,23 @@ def pin_constants() -> int:
     Hypothesis (6.13x and later) builds that pool from the local modules in ``sys.modules`` when it
     draws, so a check drew other inputs when run alone, in the whole test suite (whose test modules
     are local too) or in ``repro check``.  Pinned, every process draws the same inputs for a check
-    whatever it imported.  A hypothesis without the pool is left as it is (0).
+    whatever it imported.  The pool's sets are sorted, as hypothesis's own are, so that their order
+    (which the draws follow) does not depend on the process's string hashing.  A hypothesis without
+    the pool is left as it is (0).
     """
     try:
         from hypothesis.internal.conjecture import providers
-        from hypothesis.internal.constants_ast import Constants, _constants_from_source
+        from hypothesis.internal.constants_ast import Constants
+        from hypothesis.internal.floats import float_to_int
+        from sortedcontainers import SortedSet
     except ImportError:
         return 0
     if not callable(getattr(providers, "_get_local_constants", None)):
         return 0
-    import repro
-    import theorems
-
-    pool = Constants()
-    for pkg in (repro, theorems):
-        for path in sorted(Path(pkg.__file__).parent.rglob("*.py")):
-            pool |= _constants_from_source(path.read_bytes(), limit=True)
+    found = _source_literals()
+    pool = Constants(integers=SortedSet(found["integers"]),
+                     floats=SortedSet((float.fromhex(x) for x in found["floats"]), key=float_to_int),
+                     bytes=SortedSet(bytes.fromhex(x) for x in found["bytes"]), strings=SortedSet(found["strings"]))
     providers._local_constants = pool
     providers._get_local_constants = lambda: pool
     providers.CONSTANTS_CACHE.cache.clear()
