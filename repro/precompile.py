@@ -131,14 +131,15 @@ class Job:
 
 
 #: the kernels, with their compile seconds measured from an empty cache on the 2-core reference machine
+#: (``compile_share(0, 1)``; the hybrid group on a Dask worker of ``repro reproduce``)
 JOBS: tuple[Job, ...] = (
-    Job("box-sde", _box_sde, 40.0),
-    Job("hybrid", _hybrid, 25.0),
-    Job("manifold-sde", _manifold_sde, 16.0),
-    Job("nilmanifold-sde", _nilmanifold_sde, 11.0),
-    Job("grid", _grid, 5.0),
-    Job("estimators", _estimators, 4.0),
-    Job("reactions", _reactions, 2.0),
+    Job("box-sde", _box_sde, 37.7),
+    Job("hybrid", _hybrid, 21.5),
+    Job("manifold-sde", _manifold_sde, 10.0),
+    Job("nilmanifold-sde", _nilmanifold_sde, 6.8),
+    Job("grid", _grid, 4.8),
+    Job("estimators", _estimators, 2.2),
+    Job("reactions", _reactions, 0.9),
 )
 
 

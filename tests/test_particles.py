@@ -260,7 +260,6 @@ def test_density_from_stopped_and_self_count():
     np.testing.assert_allclose(every, BumpKDE(X, 0.3, 400)(X, np.arange(400)), rtol=1e-12)
 
 
-
 @pytest.mark.parametrize("where", ["box", "sphere"])
 def test_a_compiled_target_steps_as_the_same_target_called_from_python(where):
     """The hybrid stepper runs all steps between snapshots in one compiled call when it can evaluate
@@ -284,6 +283,7 @@ def test_a_compiled_target_steps_as_the_same_target_called_from_python(where):
     steps = np.round(np.asarray(times) / cfg.dt).astype(int)
     np.testing.assert_array_equal(compiled.moving_count[steps], compiled.moving.sum(axis=1))
     np.testing.assert_array_equal(np.diff(compiled.moving_count), compiled.switches[:, 1] - compiled.switches[:, 0])
+
 
 
 # --------------------------------------------------------------- lattice twin ----

@@ -38,7 +38,7 @@ from ..spaces import Space
 from ..targets import UnionTarget
 from ..timegrid import time_grid, whole_steps
 from .codes import EUCLIDEAN, HEISENBERG, STEPPERS, stepper
-from .coefficients import CompiledTarget, compile_target, f_value
+from .coefficients import compile_target, f_value
 from .ensemble import progress_bar
 from .kde import cell_list, cell_sums, normalization, search_radius
 from .reflection import REFLECTIONS, velocity
@@ -181,7 +181,7 @@ def _density(X, moving, alive, from_all, self_count, r, eps, sphere, weight, sca
             exclude[idx[j]] = j
     sums = np.empty(N)
     # m == N: the queries are the sources
-    cell_sums(cell_list(src, r, sphere), X, exclude, m == N, r, eps, sphere, sums)
+    cell_sums(cell_list(src, r, sphere), X, exclude, m == N, eps, sphere, sums)
     for a in range(N):
         out[a] = scale * (weight * sums[a])
 
@@ -229,14 +229,14 @@ def _density_args(config: HybridConfig, geometry: str, n_agents: int, scale: flo
 
 
 def _compiled_yd(yd, lo: np.ndarray, hi: np.ndarray) -> tuple:
-    """y^d as the kernels evaluate it: (kind, params, centers, lut, scale) for a UnionTarget, a
-    CompiledTarget or an object whose ``compiled_form()`` gives (one of these, scale); kind -1 (a
-    Python function, evaluated between steps) otherwise."""
+    """y^d as the kernels evaluate it: (kind, params, centers, lut, scale) for a UnionTarget (balls or
+    caps) or an object whose ``compiled_form()`` gives (a UnionTarget, scale); kind -1 (a Python
+    function, evaluated between steps) otherwise."""
     scale = 1.0
     form = getattr(yd, "compiled_form", None)
     if callable(form):
         yd, scale = form()
-    if isinstance(yd, (UnionTarget, CompiledTarget)):
+    if isinstance(yd, UnionTarget):
         t = compile_target(yd, lo, hi, bounded_below=False)
         return t.kind, t.params, t.centers, t.lut, float(scale)
     return -1, np.zeros(1), np.zeros((0, 3)), np.zeros((1, 1), np.int32), 1.0

@@ -224,18 +224,19 @@ def _layout(src, r, sphere):
 
 @nb.njit(cache=True)
 def cell_list(src, r, sphere):
-    """The cell list of the sources: (lo, h, n, reach, order, start, sorted sources, widest column)."""
+    """The cell list of the sources for search radius r: (lo, h, n, r, reach, order, start, sorted
+    sources, widest column)."""
     lo, h, n, reach = _layout(src, r, sphere)
     order, start, ssrc = _cell_sort(src, lo, h, n)
-    return lo, h, n, reach, order, start, ssrc, _widest_column(start, n)
+    return lo, h, n, r, reach, order, start, ssrc, _widest_column(start, n)
 
 
 @nb.njit(cache=True)
-def cell_sums(grid, qry, exclude, queries_are_sources, r, eps, sphere, out):
+def cell_sums(grid, qry, exclude, queries_are_sources, eps, sphere, out):
     """out[q] = sum over the sources within r of qry[q] of the bump kernel (unnormalized), leaving out
     source ``exclude[q]``; the queries are laid out in cell order first (or, when they are the
     sources, taken in the sources' order)."""
-    lo, h, n, reach, order, start, ssrc, widest = grid
+    lo, h, n, r, reach, order, start, ssrc, widest = grid
     if queries_are_sources:
         _query(ssrc, order, exclude, order, start, ssrc, lo, h, n, r, eps, sphere, reach, widest, out)
     else:
@@ -288,8 +289,7 @@ class BumpKDE:
         same = pts.shape == self.sources.shape and np.array_equal(pts, self.sources)
         out = np.empty(len(pts))
         with threads_for(len(pts) * 32):
-            cell_sums(self._grid, pts, ex, same, search_radius(self.eps, self.geometry), self.eps,
-                  self.geometry == "sphere", out)
+            cell_sums(self._grid, pts, ex, same, self.eps, self.geometry == "sphere", out)
         return out
 
     def __call__(self, points: np.ndarray, exclude: np.ndarray | None = None) -> np.ndarray:
