@@ -11,7 +11,15 @@ from pathlib import Path
 import pytest
 
 from theorems.registry import Record, select
-from theorems.runner import Progress, expected_seconds, load_durations, record_durations, units, without_timing
+from theorems.runner import (
+    Progress,
+    expected_seconds,
+    load_durations,
+    record_durations,
+    run_pairs,
+    units,
+    without_timing,
+)
 
 #: cheap checks of each kind: symbolic, hypothesis-driven, statistical (compiled particle kernels)
 CHEAP = ["chow/bracket-rank", "opprop1hol/self-adjoint", "eq:SDEhol/particles-stationary-uniform"]
@@ -25,7 +33,9 @@ def _check_json(*args: str, env: dict[str, str] | None = None) -> list[dict]:
 
 
 def test_two_jobs_give_the_records_of_one_job_in_the_same_order():
-    serial = _check_json(*CHEAP, "--space", "heisenberg", "--space", "sphere")
+    """``repro check --jobs 2`` (two spawned workers) against the same pairs run by one job in this process
+    (what ``--jobs 1`` does, without a second interpreter start)."""
+    serial = json.loads(json.dumps([r.to_json() for r in run_pairs(select(CHEAP, ["heisenberg", "sphere"]))]))
     parallel = _check_json(*CHEAP, "--space", "heisenberg", "--space", "sphere", "--jobs", "2")
     assert len(serial) == 5
     assert [without_timing(r) for r in parallel] == [without_timing(r) for r in serial]

@@ -21,8 +21,8 @@ from repro.semilinear.compare import ComparisonConfig, comparison_table
 from repro.semilinear.linear_nonauto import (PiecewiseConstant, picard_solve, solve_coupled, solve_forced,
                                              sup_norm)
 from repro.semilinear.model import ClosedLoop
-from repro.semilinear.reactions import (PaperLinear, ShiftedLinear, SmoothSaturating, SquareRoot, TwoSided,
-                                        dead_zone, measure_admissibility)
+from repro.semilinear.reactions import (_DP_A, _DP_C, _DP_E, PaperLinear, ShiftedLinear, SmoothSaturating, SquareRoot,
+                                        TwoSided, dead_zone, measure_admissibility)
 from repro.semilinear.solver import reaction_flow, solve
 from repro.spaces import get_space
 from repro.targets import UnionTarget
@@ -85,6 +85,33 @@ def test_reaction_flow_matches_high_accuracy_ode(r, tol):
         got = r.distance_flow(np.array([u0]), np.array([s]), t)[0]
         worst = max(worst, abs(got - _ode_distance(r, u0, s, t)) / u0)
     assert worst <= tol, f"{type(r).__name__}: relative error {worst:.3g}"
+
+
+def _fixed_step(b: np.ndarray, h: float, y0: float = 0.3, t: float = 2.0) -> float:
+    """y' = cos y by the pair kernel's tableau (_DP_A, weights b) at a fixed step h."""
+    y = y0
+    for _ in range(int(round(t / h))):
+        k = np.zeros(7)
+        for j in range(7):
+            k[j] = np.cos(y + h * (_DP_A[j, :j] @ k[:j]))
+        y += h * (b @ k)
+    return y
+
+
+def test_the_pair_kernels_tableau_is_dormand_prince_of_orders_5_and_4():
+    """The adaptive pair kernel's tableau (the controls' per-node flow): each stage's row sums to its
+    node c_i, and at fixed steps the 5th-order and the embedded solutions converge at measured orders
+    5 and 4 on y' = cos y (exact: y = 2 atan(tanh((t + C) / 2)))."""
+    assert np.abs(_DP_A.sum(axis=1) - _DP_C).max() <= 1e-15
+    assert abs(_DP_E.sum()) <= 1e-16
+    c = 2.0 * np.arctanh(np.tan(0.15))
+    exact = 2.0 * np.arctan(np.tanh((2.0 + c) / 2.0))
+    hs = np.array([0.4, 0.2, 0.1, 0.05])
+    b5 = np.append(_DP_A[6, :6], 0.0)
+    for b, band in ((b5, (4.6, 5.4)), (b5 - _DP_E, (3.8, 4.5))):
+        errors = [abs(_fixed_step(b, h) - exact) for h in hs]
+        slope = np.polyfit(np.log(hs), np.log(errors), 1)[0]
+        assert band[0] <= slope <= band[1], f"order {slope:.2f}, expected in {band}"
 
 
 def test_reaction_properties_and_derivatives():

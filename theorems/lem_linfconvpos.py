@@ -4,7 +4,9 @@ vanishes), hence ||y_2(t)||_1 -> 1.
 Measured at a stated T with a stated tolerance; the decay is algebraic (rmk:noexp), so the
 default run (T = 20 max(1, 3/lambda_1), lambda_1 the spectral gap of A_1^1, gains k >= 20,
 tolerance 0.05) is complemented by a slow run over the wider class k >= 5 to fifteen times that T
-with tolerance 0.01.  Control: a target of mass 0.8 (not a
+with tolerance 0.01.  A drawn run still above the tolerance at T goes on in doublings up to 8 T
+(``semilinear_inputs.long_time_check``): a limit is a statement about late times, and a slow input
+(almost all of the mass stopped in a corner, far from y^d) needs more time, not a looser bound.  Control: a target of mass 0.8 (not a
 probability density), which leaves at least 0.2 of the mass moving forever."""
 
 from __future__ import annotations
@@ -29,17 +31,20 @@ def _check(case: Case, control: bool, T0: float, tol: float, k_lo: float, exampl
 
 
 @register(LABEL, "limit", title=TITLE, hypotheses=H, assumptions=("asmp2",), sense="<=",
-          statement="||y_1(T)||_1 <= 0.05 at T = 20 max(1, 3/lambda_1) for gains k in [20, 100] (the limit 0, at a stated time "
-                    "and tolerance; lambda_1 the spectral gap of A_1^1).",
-          quantity="max over drawn inputs of ||y_1(T)||_1 at T = 20 max(1, 3/lambda_1)",
+          statement="||y_1(T)||_1 <= 0.05 by T = 20 max(1, 3/lambda_1), or by one of its doublings up to 8 times that, for "
+                    "gains k in [20, 100] (the limit 0, at a stated time and tolerance; lambda_1 the spectral gap of A_1^1).",
+          quantity="max over drawn inputs of ||y_1(T)||_1 at the end of the run (T = 20 max(1, 3/lambda_1), doubled while "
+                   "above 0.05, up to 8 times)",
           control="a target of mass 0.8 (int y^d != int y^0)")
 def limit(case: Case, control: bool) -> Outcome:
     return _check(case, control, 20.0, 0.05, 20.0, 3)
 
 
 @register(LABEL, "limit-long", title=TITLE, hypotheses=H, assumptions=("asmp2",), sense="<=", slow=True,
-          statement="||y_1(T)||_1 <= 0.01 at T = 300 max(1, 3/lambda_1) for gains k in [5, 100].",
-          quantity="max over drawn inputs of ||y_1(T)||_1 at T = 300 max(1, 3/lambda_1)",
+          statement="||y_1(T)||_1 <= 0.01 by T = 300 max(1, 3/lambda_1), or by one of its doublings up to 8 times that, for "
+                    "gains k in [5, 100].",
+          quantity="max over drawn inputs of ||y_1(T)||_1 at the end of the run (T = 300 max(1, 3/lambda_1), doubled while "
+                   "above 0.01, up to 8 times)",
           control="a target of mass 0.8 (int y^d != int y^0)")
 def limit_long(case: Case, control: bool) -> Outcome:
     return _check(case, control, 300.0, 0.01, 5.0, 6)

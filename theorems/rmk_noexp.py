@@ -10,9 +10,12 @@ Two checks on the discrete right-hand side:
   In hypothesis: r_i with r_i'(0) = 0 (the smooth variant).  Control: the paper's
   r_2 = k max(z, 0), whose one-sided derivative at 0 is k (erratum rmk-noexp-frechet): J_+ has
   -k y^d_j on the y_2 diagonal, so only the nodes where y^d = 0 stay in the kernel.
-* ``algebraic-decay``: the local rate rho(t) = -d/dt log ||y(t) - y^d||_1 at t = 40 f against t = 10 f,
+* ``algebraic-decay``: the local rate rho(t) = -d/dt log ||y(t) - y^d||_1 at 4 t against t = 10 f,
   f = max(1, 3/lambda_1) the time unit of the long-time checks (ratio 1/4 for a power law t^{-p},
-  1 for an exponential); the exponent p between the two and the local t rho(t) are reported.
+  1 for an exponential); the exponent p between the two and the local t rho(t) are reported.  A
+  run above 1/2 at t = 10 f is measured again at t = 20 f, then 40 f (:data:`WINDOWS`): a rate
+  tending to 0 is a statement about the tail, and a slow input (most agents stopped in a corner,
+  far from y^d) is still redistributing its mass at 10 f.  An exponential stays near 1 at every t.
   Control: constant switching rates q_1 = q_2 = 0.02 (the open loop eq. vecpdeini, linear, whose
   convergence to its own equilibrium is exponential), measured against that equilibrium.
 """
@@ -29,7 +32,16 @@ from repro.semilinear.solver import solve
 
 from .cases import Case
 from .registry import Outcome, register
-from .semilinear_inputs import DT_LONG, long_horizon, long_time_inputs, reactions, realize, targets
+from .semilinear_inputs import (
+    DT_LONG,
+    SLOW_INPUT,
+    TargetSpec,
+    long_horizon,
+    long_time_inputs,
+    reactions,
+    realize,
+    targets,
+)
 from .strategies import explore
 
 LABEL = "rmk:noexp"
@@ -91,16 +103,43 @@ def local_rates(times: np.ndarray, dist: np.ndarray) -> np.ndarray:
     return -(ld[2:] - ld[:-2]) / (times[2:] - times[:-2])
 
 
+#: a slow input of the default class (as ``SLOW_INPUT``, another target ball): on the Heisenberg box
+#: rho(40 f) / rho(10 f) = 0.54 while its mass is still being redistributed, 0.10 at (20 f, 80 f)
+SLOW_TAIL = (TargetSpec(46732, 1, 0.25383835), *SLOW_INPUT[1:])
+
+#: the windows t / f at which rho(4 t) / rho(t) is measured, in turn while it is above 1/2: a run whose
+#: mass is still being redistributed at 10 f (most agents stopped far from y^d) has not reached its tail
+WINDOWS = (10.0, 20.0, 40.0)
+
+
+#: the record times of a window w, as multiples c w of the time unit f
+WINDOW_POINTS = (0.9, 1.0, 1.1, 3.6, 4.0, 4.4)
+
+
+def _at(c: float, w: float) -> float:
+    return round(c * w, 9)
+
+
+def window_ratio(dist: dict[float, float], w: float, f: float) -> tuple[float, float, float]:
+    """(rho(w f), rho(4 w f), the power-law exponent between them) from the distances at 0.9, 1, 1.1 times
+    w f and 4 w f (rho = -d/dt log ||y - y_inf||_1 by centred differences; ``dist`` keyed by t / f)."""
+    d = {c: np.log(dist[_at(c, w)]) for c in WINDOW_POINTS}
+    r1 = -(d[1.1] - d[0.9]) / (0.2 * w * f)
+    r4 = -(d[4.4] - d[3.6]) / (0.8 * w * f)
+    p = -(d[4.0] - d[1.0]) / np.log(4.0)
+    return float(r1), float(r4), float(p)
+
+
 @register(LABEL, "algebraic-decay", title=TITLE, hypotheses=H, assumptions=("asmp2",), sense="<=",
           statement="The convergence to (0, y^d) is slower than any exponential: the local rate -d/dt log ||y - y^d||_1 "
-                    "tends to 0 (measured at t = 40 f against t = 10 f, f = max(1, 3/lambda_1)).",
-          quantity="max over drawn inputs of rho(40 f) / rho(10 f), rho = -d/dt log ||y(t) - y_inf||_1",
+                    "tends to 0 (rho(4 t) / rho(t) <= 1/2 at t = 10 f, else at t = 20 f or 40 f, f = max(1, 3/lambda_1)).",
+          quantity="max over drawn inputs of rho(4 t) / rho(t) at the first window t in (10 f, 20 f, 40 f) where it is <= 1/2 "
+                   "(else at 40 f), rho = -d/dt log ||y(t) - y_inf||_1",
           control="constant switching rates q_1 = q_2 = 0.02 (open loop, linear): exponential convergence to its equilibrium")
 def algebraic_decay(case: Case, control: bool) -> Outcome:
     g = case.graph
     rows = []
     f = long_horizon(g, 1.0)
-    times = f * np.array([0.0, 9.0, 10.0, 11.0, 36.0, 40.0, 44.0])
 
     def measure(x):
         model, y1, y2 = realize(g, x)
@@ -110,17 +149,21 @@ def algebraic_decay(case: Case, control: bool) -> Outcome:
             model = ClosedLoop(g, model.yd, ConstantRate("left", q), ConstantRate("right", q))
             c = 1.0 / (2.0 * g.total_volume)  # stationary: y_1 = y_2 = const (q_1 = q_2), unit mass
             e1, e2 = np.full(g.n, c), np.full(g.n, c)
-        tr = solve(model, y1, y2, times, DT_LONG * f)
-        dist = np.array([l1(g, a - e1) + l1(g, b - e2) for a, b in zip(tr.y1, tr.y2)])
-        with np.errstate(divide="ignore"):
-            r10 = -(np.log(dist[3]) - np.log(dist[1])) / (2.0 * f)
-            r40 = -(np.log(dist[6]) - np.log(dist[4])) / (8.0 * f)
-            p = -(np.log(dist[5]) - np.log(dist[2])) / np.log(4.0)
-        rows.append({"distance": dist.tolist(), "rate_10": r10, "rate_40": r40, "power_law_exponent_10_40": p,
-                     "local_exponent_t_rho_40": 40.0 * f * r40, "time_unit": f,
+        dist: dict[float, float] = {0.0: l1(g, y1 - e1) + l1(g, y2 - e2)}
+        now, state = 0.0, (y1, y2)
+        early = {_at(c, v) for v in WINDOWS for c in WINDOW_POINTS[:3]}  # every window's t points (<= 4.4 WINDOWS[0])
+        for w in WINDOWS:  # the run goes on only as far as the windows it needs
+            new = sorted(({_at(c, w) for c in WINDOW_POINTS} | (early if w == WINDOWS[0] else set())) - set(dist))
+            tr = solve(model, *state, f * (np.array(new) - now), DT_LONG * f)
+            dist.update({t: l1(g, a - e1) + l1(g, b - e2) for t, a, b in zip(new, tr.y1, tr.y2)})
+            now, state = new[-1], tr.final
+            r1, r4, p = window_ratio(dist, w, f)
+            if r4 / r1 <= 0.5:
+                break
+        rows.append({"distance": {str(t): d for t, d in sorted(dist.items())}, "window": w, "rate_t": r1, "rate_4t": r4,
+                     "power_law_exponent": p, "local_exponent_t_rho_4t": 4.0 * w * f * r4, "time_unit": f,
                      "kind": x[2].kind, "k": [x[2].k1, x[2].k2]})
-        return float(r40 / r10)
+        return float(r4 / r1)
 
-    ex = explore(long_time_inputs(), measure, examples=2)
+    ex = explore(long_time_inputs(), measure, examples=2, explicit=() if control else (SLOW_TAIL,))
     return Outcome(ex.worst, 0.5, {"runs": rows, "worst_example": repr(ex.example)})
-

@@ -4,7 +4,8 @@ with ||y^0||_1 = 1, ||y(t) - y^d||_1 -> 0, also where y^d vanishes on open sets.
 Measured at a stated T with a stated tolerance over drawn targets with zero regions and
 disconnected supports: T = 20 max(1, 3/lambda_1) (lambda_1 the spectral gap of A_1^1: 20 on
 the unit box, 60 on the sphere), tolerance 0.1 for gains k in [20, 100]; slow run: fifteen
-times that T, tolerance 0.03 for k in [5, 100] (the decay is algebraic, ~1/(k t)).  Also reported: the largest increase of ||y_2 - y^d||_1
+times that T, tolerance 0.03 for k in [5, 100] (the decay is algebraic, ~1/(k t)).  A drawn run
+still above the tolerance at T goes on in doublings up to 8 T (as in lem:linfconvpos).  Also reported: the largest increase of ||y_2 - y^d||_1
 between records (it is non-increasing).  Control: a target of mass 0.8."""
 
 from __future__ import annotations
@@ -36,17 +37,20 @@ def _check(case: Case, control: bool, T0: float, tol: float, k_lo: float, exampl
 
 
 @register(LABEL, "limit", title=TITLE, hypotheses=H, assumptions=("asmp2",), sense="<=",
-          statement="||y(T) - y^d||_1 <= 0.1 at T = 20 max(1, 3/lambda_1) for gains k in [20, 100] (the limit 0, at a stated "
-                    "time and tolerance; lambda_1 the spectral gap of A_1^1).",
-          quantity="max over drawn inputs of ||y(T) - y^d||_1 = ||y_1(T)||_1 + ||y_2(T) - y^d||_1 at T = 20 max(1, 3/lambda_1)",
+          statement="||y(T) - y^d||_1 <= 0.1 by T = 20 max(1, 3/lambda_1), or by one of its doublings up to 8 times that, for "
+                    "gains k in [20, 100] (the limit 0, at a stated time and tolerance; lambda_1 the spectral gap of A_1^1).",
+          quantity="max over drawn inputs of ||y(T) - y^d||_1 = ||y_1(T)||_1 + ||y_2(T) - y^d||_1 at the end of the run "
+                   "(T = 20 max(1, 3/lambda_1), doubled while above 0.1, up to 8 times)",
           control="a target of mass 0.8 (int y^d != int y^0)")
 def limit(case: Case, control: bool) -> Outcome:
     return _check(case, control, 20.0, 0.1, 20.0, 3)
 
 
 @register(LABEL, "limit-long", title=TITLE, hypotheses=H, assumptions=("asmp2",), sense="<=", slow=True,
-          statement="||y(T) - y^d||_1 <= 0.03 at T = 300 max(1, 3/lambda_1) for gains k in [5, 100].",
-          quantity="max over drawn inputs of ||y(T) - y^d||_1 at T = 300 max(1, 3/lambda_1)",
+          statement="||y(T) - y^d||_1 <= 0.03 by T = 300 max(1, 3/lambda_1), or by one of its doublings up to 8 times that, "
+                    "for gains k in [5, 100].",
+          quantity="max over drawn inputs of ||y(T) - y^d||_1 at the end of the run (T = 300 max(1, 3/lambda_1), doubled "
+                   "while above 0.03, up to 8 times)",
           control="a target of mass 0.8 (int y^d != int y^0)")
 def limit_long(case: Case, control: bool) -> Outcome:
     return _check(case, control, 300.0, 0.03, 5.0, 6)

@@ -512,38 +512,72 @@ def _signed_rate(code, z, p):
     return min(k * math.sqrt(v), beta)
 
 
+@nb.njit(cache=True, inline="always")
+def _pair_rhs(v, yd, m, c1, p1, c2, p2):
+    """y_2' = r_1(y_2 - y^d)(m - y_2) - r_2(y_2 - y^d) y_2 at one node."""
+    return _signed_rate(c1, v - yd, p1) * (m - v) - _signed_rate(c2, v - yd, p2) * v
+
+
+#: Dormand-Prince 5(4) tableau (Hairer, Norsett, Wanner I, Table 5.2): nodes, stages, 5th-order
+#: weights (the 7th stage is FSAL) and the error weights b - b*
+_DP_C = np.array([0.0, 1 / 5, 3 / 10, 4 / 5, 8 / 9, 1.0, 1.0])
+_DP_A = np.array([[0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+                  [1 / 5, 0.0, 0.0, 0.0, 0.0, 0.0],
+                  [3 / 40, 9 / 40, 0.0, 0.0, 0.0, 0.0],
+                  [44 / 45, -56 / 15, 32 / 9, 0.0, 0.0, 0.0],
+                  [19372 / 6561, -25360 / 2187, 64448 / 6561, -212 / 729, 0.0, 0.0],
+                  [9017 / 3168, -355 / 33, 46732 / 5247, 49 / 176, -5103 / 18656, 0.0],
+                  [35 / 384, 0.0, 500 / 1113, 125 / 192, -2187 / 6784, 11 / 84]])
+_DP_E = np.array([71 / 57600, 0.0, -71 / 16695, 71 / 1920, -17253 / 339200, 22 / 525, -1 / 40])
+#: the pair kernel's tolerances: relative, and absolute per unit of m + |y^d| + 1
+PAIR_RTOL, PAIR_ATOL = 1e-10, 1e-13
+
+
 @nb.njit(cache=True)
-def _pair_rk4(y1, y2, yd, t, c1, p1, c2, p2, lam, out2):
-    """Per-node RK4 for y_2' = r_1(y_2 - y^d)(m - y_2) - r_2(y_2 - y^d) y_2, m = y_1 + y_2,
-    with substeps h lam_i (m_i + 1) <= 0.05 (lam_i: Lipschitz constants plus bounds)."""
+def _pair_dopri(y1, y2, yd, t, c1, p1, c2, p2, lam, out2):
+    """Per-node adaptive Dormand-Prince 5(4) for y_2' = r_1(y_2 - y^d)(m - y_2) - r_2(y_2 - y^d) y_2,
+    m = y_1 + y_2, to relative error PAIR_RTOL per step (first step h lam_i (m_i + |y^d_i| + 1) = 0.05)."""
+    a, e = _DP_A, _DP_E
+    kk = np.empty(7)
     for i in range(y2.size):
-        m = y1[i] + y2[i]
-        v = y2[i]
-        n = int(math.ceil(t * lam * (m + abs(yd[i]) + 1.0) / 0.05))
-        n = max(1, min(n, 10**7))
-        h = t / n
-        for _ in range(n):
-            a1 = _signed_rate(c1, v - yd[i], p1) * (m - v) - _signed_rate(c2, v - yd[i], p2) * v
-            w = v + 0.5 * h * a1
-            a2 = _signed_rate(c1, w - yd[i], p1) * (m - w) - _signed_rate(c2, w - yd[i], p2) * w
-            w = v + 0.5 * h * a2
-            a3 = _signed_rate(c1, w - yd[i], p1) * (m - w) - _signed_rate(c2, w - yd[i], p2) * w
-            w = v + h * a3
-            a4 = _signed_rate(c1, w - yd[i], p1) * (m - w) - _signed_rate(c2, w - yd[i], p2) * w
-            v = v + h * (a1 + 2.0 * a2 + 2.0 * a3 + a4) / 6.0
+        m, d, v = y1[i] + y2[i], yd[i], y2[i]
+        scale = m + abs(d) + 1.0
+        h = min(t, 0.05 / (lam * scale))
+        s = 0.0
+        kk[0] = _pair_rhs(v, d, m, c1, p1, c2, p2)
+        for _ in range(10**7):
+            if s >= t:
+                break
+            h = min(h, t - s)
+            for j in range(1, 7):
+                w = v
+                for q in range(j):
+                    w += h * a[j, q] * kk[q]
+                kk[j] = _pair_rhs(w, d, m, c1, p1, c2, p2)
+            vn = w  # the 7th stage's argument is the 5th-order solution (FSAL)
+            err = 0.0
+            for q in range(7):
+                err += e[q] * kk[q]
+            err = abs(h * err) / (PAIR_ATOL * scale + PAIR_RTOL * max(abs(v), abs(vn)))
+            if err <= 1.0:
+                s += h
+                v = vn
+                kk[0] = kk[6]
+            h *= min(5.0, max(0.2, 0.9 * err ** -0.2)) if err > 0.0 else 5.0
         out2[i] = v
 
 
 def pair_flow(r1: Reaction, r2: Reaction, y1: np.ndarray, y2: np.ndarray, yd: np.ndarray, t: float) -> tuple[np.ndarray, np.ndarray]:
-    """The per-node reaction for any pair r_1, r_2 (no monotonicity or sign guarantee): RK4 on
-    y_2 with y_1 + y_2 fixed at each node.  Used for pairs that are not one-sided (controls)."""
+    """The per-node reaction for any pair r_1, r_2 (no monotonicity or sign guarantee): adaptive
+    Dormand-Prince 5(4) on y_2 with y_1 + y_2 fixed at each node.  Used for pairs that are not
+    one-sided (controls)."""
     if r1._CODE == 0 or r2._CODE == 0:
         raise ReproInputError("this reaction has no compiled formula")
     lip = min(r1.lipschitz, 1e12) + min(r2.lipschitz, 1e12)
     lam = lip + (r1.bound + r2.bound) / max(1.0, float(np.max(y1 + y2)))
     out2 = np.empty_like(y2)
     y1c, y2c, ydc = (np.ascontiguousarray(a, dtype=np.float64) for a in (y1, y2, yd))
-    _pair_rk4(y1c, y2c, ydc, float(t), r1._CODE, r1._signed_params(), r2._CODE, r2._signed_params(), float(lam), out2)
+    _pair_dopri(y1c, y2c, ydc, float(t), r1._CODE, r1._signed_params(), r2._CODE, r2._signed_params(), float(lam), out2)
     return y1c + y2c - out2, out2
 
 

@@ -9,7 +9,7 @@ Strang splitting  R(dt/2) D(dt) R(dt/2)  (second order), or Lie splitting R(dt) 
   solved exactly (closed form for the paper's r_i).  The amount switched, d = u_0 - u(t) >= 0,
   is moved between y_1 and y_2 and clipped to the available mass, so y_1, y_2 >= 0 exactly,
   y_2 moves monotonically towards y^d and never crosses it, and y_1 + y_2 is kept to rounding.
-  Reactions that are not one-sided (negative controls) fall back to RK4 on y_2, with no such
+  Reactions that are not one-sided (negative controls) fall back to adaptive Dormand-Prince on y_2, with no such
   guarantee.
 
 Consecutive half reactions are merged (the exact reaction flow is a semigroup).
@@ -45,7 +45,7 @@ def reaction_flow(model: ClosedLoop, y1: np.ndarray, y2: np.ndarray, t: float) -
     if t <= 0:
         return y1, y2
     if not model.one_sided:
-        return _rk4_reaction(model, y1, y2, t)
+        return _pair_reaction(model, y1, y2, t)
     yd = model.yd
     dn = np.flatnonzero(y2 < yd)  # deficit nodes: r_1 acts, r_2 = 0
     ex = np.flatnonzero(y2 > yd)  # excess nodes: r_2 acts, r_1 = 0
@@ -64,8 +64,8 @@ def reaction_flow(model: ClosedLoop, y1: np.ndarray, y2: np.ndarray, t: float) -
     return y1, y2
 
 
-def _rk4_reaction(model: ClosedLoop, y1: np.ndarray, y2: np.ndarray, t: float) -> tuple[np.ndarray, np.ndarray]:
-    """Per-node RK4 for y_2' = r_1(z)(m - y_2) - r_2(z) y_2, m = y_1 + y_2 (any r_i)."""
+def _pair_reaction(model: ClosedLoop, y1: np.ndarray, y2: np.ndarray, t: float) -> tuple[np.ndarray, np.ndarray]:
+    """Per-node adaptive Dormand-Prince for y_2' = r_1(z)(m - y_2) - r_2(z) y_2, m = y_1 + y_2 (any r_i)."""
     return pair_flow(model.r1, model.r2, y1, y2, model.yd, t)
 
 
