@@ -113,6 +113,23 @@ def test_low_spectrum_matches_dense(lattice):
         assert np.allclose(G, np.eye(6), atol=1e-6)
 
 
+def test_shift_invert_converges_when_the_coefficients_span_six_orders():
+    """The operator of the thm:stablin/gap control at delta = 1e-3 (diffusion law, two target balls on
+    the nilmanifold, 2401 nodes): its diagonal spans 0.34 to 3.5e5 and a cluster of hundreds of
+    eigenvalues sits at 0.3447.  The shift-invert solve of the gap (k = 2, as ``gap_of``; the shift from
+    the smallest diagonal entry) gives the dense solve's lambda_0, lambda_1; with the old shift (from
+    the median entry) ARPACK did not converge (24 010 restarts, minutes; now an error after 1000)."""
+    from theorems.cases import get_case
+    from theorems.thm_stablin import pair, two_ball_target
+
+    case = get_case("nilmanifold")
+    p = pair("diffusion", two_ball_target(case, 1e-3))
+    op = assemble(case.graph, p.a, p.b)
+    dense = low_spectrum(op, k=2, method="dense").values
+    fast = low_spectrum(op, k=2, method="shift-invert").values
+    assert np.abs(fast - dense).max() <= 1e-8 * dense[1], (fast, dense)
+
+
 STEPPERS = {
     "uniformization": lambda op, y, t: exp_step(op, y, t),
     "expm_multiply": lambda op, y, t: exp_step(op, y, t, method="expm_multiply"),

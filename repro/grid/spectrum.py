@@ -70,6 +70,22 @@ def _dense(S: sps.csr_matrix, k: int) -> tuple[np.ndarray, np.ndarray]:
     return vals, vecs
 
 
+#: restarts of the shift-invert Lanczos solve before it gives up (ARPACK's default, 10 n, is minutes on a
+#: 2401-node grid; a healthy solve needs a few dozen)
+ARPACK_RESTARTS = 1000
+
+
+def shift(diagonal: np.ndarray) -> float:
+    """The shift sigma < 0 of the shift-invert solve: 1e-3 of the smallest positive diagonal entry of S.
+
+    The wanted eigenvalues lie in [0, ~ that entry]; a shift at the scale of the whole diagonal (its
+    median, as before) maps them all to nearly the same 1/(lambda - sigma) where the coefficients span
+    orders of magnitude (the stablin gap control: a from 1e-3 to 1 on the nilmanifold, diagonal 0.34 to
+    3.5e5), and ARPACK then ran 24 010 iterations without converging."""
+    d = diagonal[diagonal > 0]
+    return -1e-3 * float(d.min()) if d.size else -1e-3
+
+
 def low_spectrum(op: GeneratorA, k: int = 8, method: str = "auto", tol: float = 1e-10) -> Spectrum:
     """The ``k`` smallest eigenpairs of A_a^b (k < number of nodes)."""
     require_choice("eigen method", method, ("auto", "dense", "shift-invert", "lobpcg"))
@@ -89,12 +105,12 @@ def low_spectrum(op: GeneratorA, k: int = 8, method: str = "auto", tol: float = 
         )
         vals, vecs = vals[:k], vecs[:, :k]
     elif method == "shift-invert":
-        sigma = -1e-3 * float(np.median(S.diagonal()))
+        sigma = shift(S.diagonal())
         v0 = np.sqrt(m) * (1.0 + 0.1 * np.cos(np.arange(n)))  # fixed start: reproducible results
         extra = min(n - 1, k + 6) - k  # a cluster cut by k can lose copies; compute past it
         vals, vecs = _memo(
             _key("shift-invert", n, k, tol, S.indptr, S.indices, S.data, v0),
-            lambda: spla.eigsh(S, k=k + extra, sigma=sigma, which="LM", tol=tol, v0=v0),
+            lambda: spla.eigsh(S, k=k + extra, sigma=sigma, which="LM", tol=tol, v0=v0, maxiter=ARPACK_RESTARTS),
         )
     else:
         import pyamg
