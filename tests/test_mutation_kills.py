@@ -102,7 +102,8 @@ def test_the_pair_kernel_matches_an_ode_solve_with_the_caps_active():
 
         with np.errstate(under="ignore"):  # the error estimate's tiny terms underflow harmlessly
             ref = integrate.solve_ivp(rhs, (0.0, t), [y2[i]], method="DOP853", rtol=1e-12, atol=1e-14).y[0, -1]
-        assert new2[i] == pytest.approx(ref, rel=1e-6, abs=1e-9), i
+        # 1e-7: the kernel is at 1e-8 where the solution crosses a kink of min(k|z|, beta), 1e-11 elsewhere
+        assert new2[i] == pytest.approx(ref, rel=1e-7, abs=1e-10), i
         assert new1[i] + new2[i] == pytest.approx(m, rel=1e-14)
 
 

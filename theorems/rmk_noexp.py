@@ -28,7 +28,7 @@ from hypothesis import strategies as st
 from repro.grid.norms import l1
 from repro.semilinear.model import ClosedLoop
 from repro.semilinear.reactions import ConstantRate, PaperLinear
-from repro.semilinear.solver import solve
+from repro.semilinear.solver import Trajectory
 
 from .cases import Case
 from .registry import Outcome, register
@@ -36,6 +36,7 @@ from .semilinear_inputs import (
     DT_LONG,
     SLOW_INPUT,
     TargetSpec,
+    continued,
     long_horizon,
     long_time_inputs,
     reactions,
@@ -97,12 +98,6 @@ def jacobian_kernel(case: Case, control: bool) -> Outcome:
     return Outcome(ex.worst, 1.0, {"kernels": dims, "worst_example": repr(ex.example)})
 
 
-def local_rates(times: np.ndarray, dist: np.ndarray) -> np.ndarray:
-    """-d log(dist) / dt by centred differences on the records (interior points)."""
-    ld = np.log(dist)
-    return -(ld[2:] - ld[:-2]) / (times[2:] - times[:-2])
-
-
 #: a slow input of the default class (as ``SLOW_INPUT``, another target ball): on the Heisenberg box
 #: rho(40 f) / rho(10 f) = 0.54 while its mass is still being redistributed, 0.10 at (20 f, 80 f)
 SLOW_TAIL = (TargetSpec(46732, 1, 0.25383835), *SLOW_INPUT[1:])
@@ -123,7 +118,8 @@ def _at(c: float, w: float) -> float:
 def window_ratio(dist: dict[float, float], w: float, f: float) -> tuple[float, float, float]:
     """(rho(w f), rho(4 w f), the power-law exponent between them) from the distances at 0.9, 1, 1.1 times
     w f and 4 w f (rho = -d/dt log ||y - y_inf||_1 by centred differences; ``dist`` keyed by t / f)."""
-    d = {c: np.log(dist[_at(c, w)]) for c in WINDOW_POINTS}
+    with np.errstate(divide="ignore"):  # a distance of exactly 0 gives an infinite rate, reported as such
+        d = {c: np.log(dist[_at(c, w)]) for c in WINDOW_POINTS}
     r1 = -(d[1.1] - d[0.9]) / (0.2 * w * f)
     r4 = -(d[4.4] - d[3.6]) / (0.8 * w * f)
     p = -(d[4.0] - d[1.0]) / np.log(4.0)
@@ -149,14 +145,12 @@ def algebraic_decay(case: Case, control: bool) -> Outcome:
             model = ClosedLoop(g, model.yd, ConstantRate("left", q), ConstantRate("right", q))
             c = 1.0 / (2.0 * g.total_volume)  # stationary: y_1 = y_2 = const (q_1 = q_2), unit mass
             e1, e2 = np.full(g.n, c), np.full(g.n, c)
-        dist: dict[float, float] = {0.0: l1(g, y1 - e1) + l1(g, y2 - e2)}
-        now, state = 0.0, (y1, y2)
+        tr = Trajectory(np.zeros(1), y1[None, :], y2[None, :])
         early = {_at(c, v) for v in WINDOWS for c in WINDOW_POINTS[:3]}  # every window's t points (<= 4.4 WINDOWS[0])
         for w in WINDOWS:  # the run goes on only as far as the windows it needs
-            new = sorted(({_at(c, w) for c in WINDOW_POINTS} | (early if w == WINDOWS[0] else set())) - set(dist))
-            tr = solve(model, *state, f * (np.array(new) - now), DT_LONG * f)
-            dist.update({t: l1(g, a - e1) + l1(g, b - e2) for t, a, b in zip(new, tr.y1, tr.y2)})
-            now, state = new[-1], tr.final
+            new = sorted({_at(c, w) for c in WINDOW_POINTS} | (early if w == WINDOWS[0] else set()))
+            tr = continued(model, tr, f * np.array([t for t in new if t > round(tr.t[-1] / f, 9)]), DT_LONG * f)
+            dist = {round(t / f, 9): l1(g, a - e1) + l1(g, b - e2) for t, a, b in zip(tr.t, tr.y1, tr.y2)}
             r1, r4, p = window_ratio(dist, w, f)
             if r4 / r1 <= 0.5:
                 break

@@ -248,11 +248,12 @@ SLOW_INPUT = (TargetSpec(60000, 1, 0.25383835),
 EXTEND = 8
 
 
-def extend(model: ClosedLoop, tr: Trajectory, horizon: float, times: Callable[[float], Any], dt: float) -> Trajectory:
-    """The trajectory ``tr`` (recorded up to ``horizon``) continued to 2 horizon, recorded at horizon + times(horizon)."""
-    more = solve(model, *tr.final, times(horizon), dt)
-    return Trajectory(np.concatenate([tr.t, horizon + more.t[1:]]), np.concatenate([tr.y1, more.y1[1:]]),
-                      np.concatenate([tr.y2, more.y2[1:]]))
+def continued(model: ClosedLoop, tr: Trajectory, times: np.ndarray, dt: float) -> Trajectory:
+    """``tr`` continued from its last record and recorded at the later (absolute, increasing) ``times`` too."""
+    now = float(tr.t[-1])
+    more = solve(model, *tr.final, np.asarray(times, dtype=np.float64) - now, dt)
+    return Trajectory(np.concatenate([tr.t, now + more.t]), np.concatenate([tr.y1, more.y1]),
+                      np.concatenate([tr.y2, more.y2]))
 
 
 def long_time_check(graph: WeightedGraph, control: bool, T0: float, tol: float, k_lo: float, examples: int,
@@ -282,7 +283,7 @@ def long_time_check(graph: WeightedGraph, control: bool, T0: float, tol: float, 
         value, row = measure(model, tr, x[2])
         horizon = T
         while value > tol and horizon < EXTEND * T:
-            tr = extend(model, tr, horizon, times, dt)
+            tr = continued(model, tr, horizon + np.asarray(times(horizon))[1:], dt)
             horizon *= 2
             new, row = measure(model, tr, x[2])
             left = int(round(np.log2(EXTEND * T / horizon)))

@@ -13,6 +13,8 @@ from typing import Any
 from ..errors import require_choice
 
 NAMES = ("brockett", "so3", "brockett-interacting", "sphere-interacting")
+#: the kernel groups of ``repro.precompile`` the runners of the examples call (Dask workers compile them first)
+KERNELS = ("box-sde", "manifold-sde", "hybrid")
 SNAPSHOTS = (0.0, 10.0, 100.0)
 
 

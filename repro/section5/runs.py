@@ -20,7 +20,7 @@ from typing import Any
 
 import numpy as np
 
-from ..examples.config import ExampleConfig
+from ..examples.config import KERNELS, ExampleConfig
 from ..examples.results import ExampleResult
 from ..fingerprint import fingerprint
 from ..sweep.keys import TaskSpec
@@ -29,8 +29,6 @@ from ..sweep.tasks import Param, task
 TASK = "section5-run"
 VERSION = "1"
 OUTPUTS = ("l1_end", "l1_floor", "agents", "wall")
-#: the kernel groups (repro.precompile) of the Section V runs: the Dask workers compile each once first
-KERNELS = ("box-sde", "manifold-sde", "hybrid")
 
 
 def code_fingerprint() -> str:

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..examples.config import KERNELS
 from .tasks import Param, task
 
 EXAMPLES = ("brockett", "so3", "brockett-interacting", "sphere-interacting")
@@ -62,7 +63,7 @@ def example_config(params: dict):
     return cfg.with_(**changes)
 
 
-@task("section5-example", params=PARAMS, outputs=OUTPUTS, version="1", kernels=("box-sde", "manifold-sde", "hybrid"))
+@task("section5-example", params=PARAMS, outputs=OUTPUTS, version="1", kernels=KERNELS)
 def section5_example(params: dict, seed: np.random.SeedSequence) -> dict[str, float]:
     """One run of a Section V example; figures at the end of the horizon."""
     from ..examples import run_example
