@@ -16,6 +16,7 @@ import hashlib
 from functools import lru_cache
 from importlib import resources
 from pathlib import Path
+from typing import Iterator
 
 PACKAGE = "repro"
 
@@ -33,27 +34,66 @@ def _sources() -> dict[str, Path]:
     return out
 
 
-def _imports(name: str, path: Path) -> set[str]:
-    """Modules of the package that ``name`` imports anywhere in its source (absolute or relative)."""
-    mods = _sources()
-    is_pkg = path.name == "__init__.py"
-    here = name.split(".") if is_pkg else name.split(".")[:-1]
+def _statements(body: list) -> Iterator[ast.stmt]:
+    """The statements of a statement list and of every statement list nested in it (imports,
+    classes and functions are statements, so no expression needs to be visited)."""
+    for node in body:
+        yield node
+        for field in ("body", "orelse", "finalbody", "handlers", "cases"):
+            sub = getattr(node, field, None)
+            if isinstance(sub, list):
+                yield from _statements(sub)
+
+
+def _is_docstring(node: ast.stmt) -> bool:
+    return isinstance(node, ast.Expr) and isinstance(node.value, ast.Constant) and isinstance(node.value.value, str)
+
+
+def code_tree(path: Path) -> ast.Module:
+    """The module's syntax tree without its docstrings (comments are not in the tree either), parsed
+    once per version of the file (its modification time and size name the version).  Shared: read it,
+    do not change it."""
+    st = path.stat()
+    return _code_tree(path, st.st_mtime_ns, st.st_size)
+
+
+@lru_cache(maxsize=None)
+def _code_tree(path: Path, mtime_ns: int, size: int) -> ast.Module:
+    tree = ast.parse(path.read_bytes())
+    for node in [tree, *_statements(tree.body)]:
+        if isinstance(node, (ast.Module, ast.ClassDef, ast.FunctionDef, ast.AsyncFunctionDef)) and node.body \
+                and _is_docstring(node.body[0]):
+            node.body = node.body[1:] or [ast.Pass()]
+    return tree
+
+
+def imported(path: Path, name: str) -> frozenset[str]:
+    """What the module ``name`` (source ``path``) imports anywhere in its source, as absolute dotted
+    names: each imported module, and ``module.attr`` for ``from module import attr`` (attr may be a
+    submodule)."""
+    here = name.split(".") if path.name == "__init__.py" else name.split(".")[:-1]
     found: set[str] = set()
-    for node in ast.walk(ast.parse(path.read_bytes())):
+    for node in _statements(code_tree(path).body):
         if isinstance(node, ast.Import):
-            targets = [a.name for a in node.names]
+            found.update(a.name for a in node.names)
         elif isinstance(node, ast.ImportFrom):
             base = here[: len(here) - node.level + 1] if node.level else []
             mod = ".".join(base + ([node.module] if node.module else [])) if node.level else (node.module or "")
-            targets = [mod] + [f"{mod}.{a.name}" for a in node.names]
-        else:
-            continue
-        for t in targets:
-            parts = t.split(".")
-            for i in range(len(parts), 0, -1):  # the module itself and its parent packages
-                cand = ".".join(parts[:i])
-                if cand in mods:
-                    found.add(cand)
+            found.add(mod)
+            found.update(f"{mod}.{a.name}" for a in node.names)
+    return frozenset(found)
+
+
+def with_parents(dotted: str) -> list[str]:
+    """``a.b.c`` and its parent packages ``a.b`` and ``a`` (importing a module loads its parents)."""
+    parts = dotted.split(".")
+    return [".".join(parts[:i]) for i in range(len(parts), 0, -1)]
+
+
+def _imports(name: str, path: Path) -> set[str]:
+    """Modules of the package that ``name`` imports anywhere in its source (absolute or relative)."""
+    mods = _sources()
+    found = {c for t in imported(path, name) for c in with_parents(t) if c in mods}
     found.discard(name)
     return found
 
@@ -75,22 +115,14 @@ def closure(module: str) -> tuple[str, ...]:
 
 
 def code_text(path: Path) -> str:
-    """The module's syntax tree without docstrings (comments are not in the tree either)."""
+    """The module's syntax tree without docstrings (:func:`code_tree`), as text."""
     st = path.stat()
     return _code_text(path, st.st_mtime_ns, st.st_size)
 
 
 @lru_cache(maxsize=None)
 def _code_text(path: Path, mtime_ns: int, size: int) -> str:
-    """:func:`code_text` of one version of a file (its modification time and size name the version)."""
-    tree = ast.parse(path.read_bytes())
-    for node in ast.walk(tree):
-        if isinstance(node, (ast.Module, ast.ClassDef, ast.FunctionDef, ast.AsyncFunctionDef)):
-            body = node.body
-            if body and isinstance(body[0], ast.Expr) and isinstance(getattr(body[0], "value", None), ast.Constant) \
-                    and isinstance(body[0].value.value, str):
-                node.body = body[1:] or [ast.Pass()]
-    return ast.dump(tree, include_attributes=False)
+    return ast.dump(_code_tree(path, mtime_ns, size), include_attributes=False)
 
 
 @lru_cache(maxsize=None)

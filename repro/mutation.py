@@ -23,7 +23,6 @@ each with its provenance sidecar (:mod:`repro.provenance`).
 
 from __future__ import annotations
 
-import ast
 import io
 import json
 import os
@@ -41,6 +40,7 @@ from pathlib import Path
 from typing import Any, Callable, Iterable
 
 from .errors import ReproInputError
+from .fingerprint import imported
 
 #: the curated list, relative to the checkout's root
 MUTANTS_FILE = Path("tests") / "mutants.toml"
@@ -259,26 +259,12 @@ def module_name(path: str) -> str:
     return ".".join(parts)
 
 
-def _imports(path: Path, name: str, is_package: bool) -> set[str]:
+def _imports(path: Path, name: str) -> frozenset[str]:
     """The modules (and candidate submodules ``pkg.name``) that a file imports, absolute."""
     try:
-        tree = ast.parse(path.read_text(encoding="utf-8"))
+        return imported(path, name)
     except (SyntaxError, UnicodeDecodeError):
-        return set()
-    package = name if is_package else name.rpartition(".")[0]
-    out: set[str] = set()
-    for node in ast.walk(tree):
-        if isinstance(node, ast.Import):
-            out.update(a.name for a in node.names)
-        elif isinstance(node, ast.ImportFrom):
-            if node.level:
-                base = package.split(".")[: len(package.split(".")) - (node.level - 1)] if package else []
-                mod = ".".join(base + ([node.module] if node.module else []))
-            else:
-                mod = node.module or ""
-            out.add(mod)
-            out.update(f"{mod}.{a.name}" for a in node.names)
-    return out
+        return frozenset()
 
 
 def _modules(root: Path) -> dict[str, Path]:
@@ -299,7 +285,7 @@ def dependents(root: str | os.PathLike, file: str) -> list[Path]:
     graph: dict[str, set[str]] = {}
     for name, p in modules.items():
         deps = set()
-        for imp in _imports(p, name, p.name == "__init__.py"):
+        for imp in _imports(p, name):
             parts = imp.split(".")
             deps.update(".".join(parts[:i]) for i in range(1, len(parts) + 1) if ".".join(parts[:i]) in modules)
         graph[name] = deps - {name}

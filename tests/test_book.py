@@ -29,6 +29,8 @@ import pytest
 from repro import book as rb
 from repro.errors import ReproInputError
 
+BOOK = Path(__file__).resolve().parents[1] / "book"
+
 CHROMIUM = ("chromium", "chromium-browser", "google-chrome", "google-chrome-stable")
 
 
@@ -306,6 +308,45 @@ def test_a_figure_edit_stales_only_the_pages_that_drew_that_figure(tmp_path):
     mod.write_text("".join(lines))
     assert "code it ran" in pages.why_stale(drew["brockett"], {"A": "1"})
     assert pages.why_stale(drew["so3"], {"A": "1"}) is None
+
+
+def _chunk_loads(order: list[str], cost: dict[str, float], sizes: list[int]) -> list[float]:
+    starts = [sum(sizes[:i]) for i in range(len(sizes))]
+    return [sum(cost[d] for d in order[a:a + n]) for a, n in zip(starts, sizes)]
+
+
+def test_the_pages_are_read_in_chunks_of_equal_expected_work():
+    """Sphinx's -j 2 cuts the sorted pages into chunks of 6, 6 and 1; alphabetically the first chunk
+    holds both costliest pages (errata, convergence).  The balanced order puts them apart and leaves
+    the two chunks read together within the cost of the cheapest page of the pair."""
+    from repro.book.reading import TABLE, balanced
+
+    cost = json.loads((BOOK / TABLE).read_text())
+    docs = sorted(cost)
+    sizes = [6, 6, 1]
+    order = balanced(docs, cost, sizes, 2)
+    assert sorted(order) == docs
+    before, after = _chunk_loads(docs, cost, sizes), _chunk_loads(order, cost, sizes)
+    assert max(before[:2]) - min(before[:2]) > 30  # the alphabetical chunks: about 88 s against 45 s
+    assert abs(after[0] - after[1]) <= min(cost[d] for d in docs) + 1e-9, after
+    assert after[2] == min(cost.values())  # the cheapest page comes last, alone
+    assert {"errata", "convergence"} & set(order[:6]) != {"errata", "convergence"}
+    assert balanced(docs, cost, [13], 2) == docs and balanced(docs, cost, sizes, 1) == docs  # serial reading
+
+
+def test_reading_costs_prefer_this_machines_last_execution_and_charge_little_for_a_cached_page(tmp_path):
+    from repro.book import reading
+
+    book = tmp_path / "book"
+    (book / "_ext").mkdir(parents=True)
+    (book / reading.TABLE).write_text(json.dumps({"a": 10.0, "b": 20.0, "c": 30.0}))
+    folder = tmp_path / "pages"
+    reading.record_seconds(folder, {"a": 4.0})
+    reading.record_seconds(folder, {"b": 7.0})  # a later build executed b only: a keeps its time
+    costs = reading.write_costs(folder, book, ["a", "b", "c", "d", "e"], stale=["a", "b", "d"])
+    # d has no time of its own: the median of the times known (4, 7, 30)
+    assert costs == {"a": 4.0, "b": 7.0, "c": reading.READ_SECONDS, "d": 7.0, "e": reading.READ_SECONDS}
+    assert reading.read_costs(folder) == costs  # what the Sphinx extension reads
 
 
 def _cached_notebooks(cache_dir: Path, book: Path, names: list[str]) -> dict:

@@ -10,6 +10,7 @@ from pathlib import Path
 
 import pytest
 
+from theorems import profiles
 from theorems.registry import Record, select
 from theorems.runner import (
     Progress,
@@ -45,7 +46,9 @@ def test_two_jobs_give_the_records_of_one_job_in_the_same_order():
 def test_the_profile_flag_beats_the_environment_in_every_worker():
     args = ("opprop1hol/self-adjoint", "--space", "euclidean", "--space", "heisenberg", "--profile", "thorough")
     parallel = _check_json(*args, "--jobs", "2", env={"REPRO_PROFILE": "ci"})
-    ci = _check_json(*args[:-2], env={"REPRO_PROFILE": "ci"})
+    # the same pairs under ci, in this process when it runs under ci (no second interpreter start)
+    ci = [r.to_json() for r in run_pairs(select([args[0]], ["euclidean", "heisenberg"]))] \
+        if profiles.active() == "ci" else _check_json(*args[:-2], env={"REPRO_PROFILE": "ci"})
     assert len(parallel) == len(ci) == 2
     assert all(p["details"]["examples"] > 2 * c["details"]["examples"] for p, c in zip(parallel, ci))
 

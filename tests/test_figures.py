@@ -5,6 +5,7 @@ PDF with provenance, never runs a solver, and rejects wrong input with a one-lin
 from __future__ import annotations
 
 import dataclasses
+import re
 
 import matplotlib
 
@@ -83,8 +84,13 @@ def _check_saved(fig, path, record):
         assert prov.read(p)["figure"] == record["figure"]
     png = mpimg.imread(out[[p.suffix for p in out].index(".png")])
     assert png.ndim == 3 and min(png.shape[:2]) > 200
-    pdf = out[[p.suffix for p in out].index(".pdf")]
-    assert pdf.read_bytes()[:5] == b"%PDF-"
+    pdf = out[[p.suffix for p in out].index(".pdf")].read_bytes()
+    assert pdf[:5] == b"%PDF-" and b"/CreationDate" not in pdf  # equal figures give equal bytes
+    # one tight bounding box crops both formats: the same size in inches, to a pixel at 150 dpi
+    box = re.search(rb"/MediaBox \[\s*0 0 ([\d.]+) ([\d.]+)\s*\]", pdf)
+    assert box is not None
+    inches = np.array([float(box.group(1)), float(box.group(2))]) / 72.0
+    np.testing.assert_allclose(np.array(png.shape[1::-1]) / 150.0, inches, atol=1.0 / 150.0)
 
 
 # ------------------------------------------------------------------ BI1 and brockettint ----

@@ -243,6 +243,35 @@ def test_expm_action_is_scipys_expm_multiply_bit_for_bit(scale):
         np.testing.assert_array_equal(ours, spla.expm_multiply(A, y))
 
 
+def test_expm_action_estimates_the_norms_once_per_matrix_and_scales_them_by_t(monkeypatch):
+    """A trajectory of steps with one matrix (rebuilt equal or not) estimates the norms of its powers
+    once; each step is scipy's expm_multiply of t A to rounding, over five decades of t."""
+    import scipy.sparse.linalg as spla
+    import scipy.sparse.linalg._expm_multiply as scipy_expm
+
+    import repro.grid.stepping as stepping
+
+    op = assemble(heisenberg_lattice(HeisenbergBox(), 1 / 6), a=1.5)
+    y = np.random.default_rng(3).random(op.graph.n)
+    estimates = []
+    real = scipy_expm._onenormest_matrix_power
+    monkeypatch.setattr(scipy_expm, "_onenormest_matrix_power", lambda *a, **k: estimates.append(1) or real(*a, **k))
+    stepping._shifted_cache.clear()
+    times = [10.0**k / op.rate for k in range(-1, 4)]
+    with np.errstate(under="ignore"):
+        ours = [stepping.expm_action((-op.matrix).tocsr(), y, t) for t in times]  # a new, equal matrix each time
+        first = len(estimates)
+        again = [stepping.expm_action((-op.matrix).tocsr(), y, t) for t in times]
+        second = len(estimates)
+        theirs = [spla.expm_multiply(-t * op.matrix, y) for t in times]
+    assert first > 0 and second == first  # the second round estimated nothing
+    assert len(estimates) - second >= first  # scipy itself estimates at every step
+    assert len(stepping._shifted_cache) == 1
+    for o, a, r in zip(ours, again, theirs):
+        np.testing.assert_array_equal(o, a)
+        np.testing.assert_allclose(o, r, rtol=1e-12, atol=1e-15 * np.abs(r).max())
+
+
 def test_uniformization_compiled_loop_equals_the_python_loop():
     """exp_step's one-call Poisson series (small grids) and its block loop give the same bits."""
     import repro.grid.stepping as stepping

@@ -266,18 +266,21 @@ def test_a_fingerprint_ignores_docstrings_and_comments_but_not_code(tmp_path):
 
 
 def test_a_file_edited_in_the_same_process_gets_a_new_code_text(tmp_path):
-    """The per-file cache of code_text is keyed by the file's version: an edit is seen at once."""
+    """The per-file caches of code_text and of the imports are keyed by the file's version: an edit is
+    seen at once."""
     import os
 
-    from repro.fingerprint import code_text
+    from repro.fingerprint import code_text, imported
 
     a = tmp_path / "a.py"
-    a.write_text("def f(x):\n    return 2 * x\n")
+    a.write_text("def f(x):\n    import os\n    return 2 * x\n")
     before = code_text(a)
-    a.write_text("def f(x):\n    return 3 * x\n")  # same size, new code
+    assert imported(a, "a") == {"os"}
+    a.write_text("def f(x):\n    import re\n    return 3 * x\n")  # same size, new code
     st = a.stat()
     os.utime(a, ns=(st.st_atime_ns, st.st_mtime_ns + 1_000_000))  # a later version even on a coarse clock
     assert code_text(a) != before
+    assert imported(a, "a") == {"re"}  # an import inside a function, read from the new version
 
 
 def test_the_run_fingerprint_covers_the_solvers_and_not_the_figures():

@@ -64,7 +64,8 @@ def mass(case: Case, control: bool) -> Outcome:
         if control:
             A = leaky(op.matrix, boundary_nodes(op), op.rate / 10)
             with np.errstate(under="ignore"):
-                ys = [expm_action(-t * A, y0) for t in _times(op)]
+                minus_a = (-A).tocsr()
+                ys = [expm_action(minus_a, y0, t) for t in _times(op)]
         else:
             ie = ImplicitEuler(op, dt=10.0 / op.rate)
             ys = [exp_step(op, y0, t) for t in _times(op)] + [ie.advance(y0, 10 * ie.dt)]

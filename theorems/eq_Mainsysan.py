@@ -31,7 +31,7 @@ def sign(case: Case, control: bool) -> Outcome:
         e0 = op.norm(y0 - op.equilibrium)
         G = op.matrix if control else -op.matrix
         with np.errstate(under="ignore"):
-            ys = [expm_action(k / op.rate * G, y0) for k in (1.0, 2.0, 4.0)]
+            ys = [expm_action(G, y0, k / op.rate) for k in (1.0, 2.0, 4.0)]
         return max(op.norm(y - op.equilibrium) for y in ys) / e0
 
     ex = explore(st.tuples(coefficients(), coefficients(), densities()), measure, examples=6)

@@ -21,12 +21,14 @@ TITLE = "A_a^b is self-adjoint, with discrete spectrum in [0, inf); -A_a^b gener
 
 
 def trajectory(A, y, rate: float, decades: int = 3):
-    """T(t) y at t = 10^k / rate, k = 0..decades, by scipy's expm_multiply (``expm_action``, bit for bit)."""
+    """T(t) y at t = 10^k / rate, k = 0..decades, by scipy's expm_multiply (``expm_action``: the norms of
+    -A estimated once for the four steps)."""
     out, t_prev, y_t = [], 0.0, y
+    minus_a = (-A).tocsr()
     with np.errstate(under="ignore"):
         for k in range(decades + 1):
             t = 10.0**k / rate
-            y_t = expm_action(-(t - t_prev) * A, y_t)
+            y_t = expm_action(minus_a, y_t, t - t_prev)
             out.append(y_t)
             t_prev = t
     return np.array(out)

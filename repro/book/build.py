@@ -18,7 +18,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from ..errors import ReproInputError
-from . import pages
+from . import pages, reading
 from .children import run_child
 from .layout import DATA_ENV, REPO_HREF_ENV, Log, build_dir, data_folder, require_book_extra, root, say
 from .recorder import ENVIRONMENT
@@ -66,7 +66,9 @@ def build_html(out: str | Path | None = None, data: str | Path | None = None, lo
     env[REPO_HREF_ENV] = os.path.relpath(where, html_dir)
     store = pages.PageStore(bdir)
     env.update(store.kernel_env())
-    decided = pages.invalidate(store, book, pages.toc_pages(book), {k: env.get(k) for k in ENVIRONMENT}, log)
+    toc = pages.toc_pages(book)
+    decided = pages.invalidate(store, book, toc, {k: env.get(k) for k in ENVIRONMENT}, log)
+    reading.write_costs(store.folder, book, toc, decided.stale)  # the order of reading (repro.book.reading)
     if jobs > 1:  # the parallel readers would race to create the cache's database
         pages.create_cache(store)
     cmd = [sys.executable, "-c", _LAUNCHER.format(jobs=int(jobs)), "build", str(book), "-W", "--keep-going"]

@@ -22,7 +22,6 @@ records for any selection and job count.
 
 from __future__ import annotations
 
-import ast
 import hashlib
 import time
 from dataclasses import dataclass
@@ -31,7 +30,7 @@ from pathlib import Path
 from typing import Any, Sequence
 
 from .. import provenance
-from ..fingerprint import code_text, fingerprint
+from ..fingerprint import code_text, fingerprint, imported, with_parents
 from . import keyed
 from .layout import Log, say
 
@@ -60,20 +59,7 @@ def _module_file(dotted: str) -> Path | None:
 
 def _imported(module: str, path: Path) -> set[str]:
     """The repro and theorems modules that ``module`` imports anywhere in its source."""
-    here = module.split(".") if path.name == "__init__.py" else module.split(".")[:-1]
-    found: set[str] = set()
-    for node in ast.walk(ast.parse(path.read_bytes())):
-        if isinstance(node, ast.Import):
-            targets = [a.name for a in node.names]
-        elif isinstance(node, ast.ImportFrom):
-            base = ".".join(here[: len(here) - node.level + 1] + ([node.module] if node.module else [])) \
-                if node.level else (node.module or "")
-            targets = [base] + [f"{base}.{a.name}" for a in node.names]
-        else:
-            continue
-        for t in targets:
-            parts = t.split(".")
-            found.update(c for i in range(len(parts), 0, -1) if _module_file(c := ".".join(parts[:i])) is not None)
+    found = {c for t in imported(path, module) for c in with_parents(t) if _module_file(c) is not None}
     found.discard(module)
     return found
 

@@ -37,6 +37,7 @@ from typing import Any, Iterable
 
 from ..errors import ReproInputError
 from ..io import sha256_bytes, sha256_file, write_json_atomic, write_text_atomic
+from . import reading
 from .layout import Log, say
 from .recorder import PAGES_ENV, listing_digest
 
@@ -343,11 +344,14 @@ def adopt(store: PageStore, book: Path, before: set[tuple[int, str]], root: Path
     """Stamp the cache records made by this build with their pending stamps; the pages executed."""
     stamps = _read_stamps(store)
     executed = []
+    seconds: dict[str, float] = {}
     for rec in _records(store):
         if (rec.pk, rec.hashkey) in before:
             continue
         page = _page(rec.uri, book)
         executed.append(page)
+        if isinstance(rec.data, dict) and isinstance(rec.data.get("execution_seconds"), (int, float)):
+            seconds[page] = float(rec.data["execution_seconds"])
         try:
             pending = json.loads((store.pending / f"{page.replace('/', '__')}.json").read_text())
         except (OSError, ValueError):
@@ -360,6 +364,7 @@ def adopt(store: PageStore, book: Path, before: set[tuple[int, str]], root: Path
     live = {str(r.pk) for r in _records(store)}
     write_json_atomic(store.stamps, {k: v for k, v in stamps.items() if k in live})
     shutil.rmtree(store.pending, ignore_errors=True)
+    reading.record_seconds(store.folder, seconds)
     return sorted(executed)
 
 

@@ -16,9 +16,13 @@
 
 from __future__ import annotations
 
+import hashlib
+import threading
+from collections import OrderedDict
 from dataclasses import dataclass, field
 from functools import lru_cache
 from math import log, sqrt
+from typing import Any
 
 import numpy as np
 import scipy.sparse as sps
@@ -97,7 +101,7 @@ def exp_step(op: GeneratorA, y: np.ndarray, t: float, method: str = "uniformizat
     A = op.matrix
     if method == "expm_multiply":
         with np.errstate(under="ignore"):
-            return expm_action(-t * A, y)
+            return expm_action(-A, y, t)
     q, matvec = _uniformized(op)
     nblocks = _blocks(q * t)
     weights = _poisson_weights(q * t / nblocks, tol / nblocks)
@@ -118,26 +122,64 @@ def exp_step(op: GeneratorA, y: np.ndarray, t: float, method: str = "uniformizat
     return out
 
 
-def expm_action(A: sps.spmatrix, b: np.ndarray) -> np.ndarray:
-    """exp(A) b for a sparse A and a vector b: ``scipy.sparse.linalg.expm_multiply(A, b)`` bit for bit
-    (scipy's choice of the Taylor degree m* and the steps s, then its Taylor loop compiled)."""
+def expm_action(A: sps.spmatrix, b: np.ndarray, t: float = 1.0) -> np.ndarray:
+    """exp(t A) b for a sparse A and a vector b: scipy's ``expm_multiply`` (its choice of the Taylor
+    degree m* and of the steps s, then its Taylor loop, compiled).
+
+    The norms that choice reads (the exact 1-norm of S = A - mu I, mu = trace(A) / n, and estimates of
+    the 1-norms of the powers of S) are computed once per matrix (:func:`_shifted`) and scaled by t,
+    as scipy's ``expm_multiply`` does itself over a grid of times; so a sequence of steps with one
+    matrix estimates them once.  The first call for a matrix at t = 1 gives
+    ``scipy.sparse.linalg.expm_multiply(A, b)`` bit for bit (scipy's norm estimates draw from numpy's
+    global stream, as they do in scipy).
+    """
     b = np.asarray(b)
+    t = float(t)
     plain = sps.issparse(A) and A.format == "csr" and A.dtype == np.float64 and b.ndim == 1 and b.dtype == np.float64
     if _SCIPY_EXPM is None or not plain:
-        return spla.expm_multiply(A, b)
-    ident_like, trace, one_norm, NormInfo, fragment = _SCIPY_EXPM
+        return spla.expm_multiply(t * A, b)
+    _, _, _, _, fragment = _SCIPY_EXPM
     state = np.random.get_state()  # scipy's norm estimates draw from the global stream
     tol = 2.0**-53
-    mu = trace(A) / float(A.shape[0])
-    S = (A - mu * ident_like(A)).tocsr()
-    norm = one_norm(S)
-    m_star, s = (0, 1) if norm == 0 else fragment(NormInfo(1.0 * S, A_1_norm=norm, ell=2), 1, tol, ell=2)
-    eta = np.exp(mu / float(s))
-    F = _taylor_series(S.indptr, S.indices, S.data, b, int(m_star), int(s), float(eta), tol)
+    S, mu, info = _shifted(A)
+    info.set_scale(t)
+    m_star, s = (0, 1) if info.onenorm() == 0 else fragment(info, 1, tol, ell=2)
+    eta = np.exp(t * mu / float(s))
+    data = S.data if t == 1.0 else t * S.data
+    F = _taylor_series(S.indptr, S.indices, data, b, int(m_star), int(s), float(eta), tol)
     if np.isfinite(F).all():
         return F
     np.random.set_state(state)  # scipy's own run, with its floating-point errors, from the same stream
-    return spla.expm_multiply(A, b)
+    return spla.expm_multiply(t * A, b)
+
+
+#: matrices whose shifted form and norms :func:`_shifted` keeps (least recently used dropped first)
+_SHIFTED_KEEP = 64
+_shifted_cache: OrderedDict[bytes, tuple[sps.csr_matrix, float, Any]] = OrderedDict()
+_shifted_lock = threading.Lock()
+
+
+def _shifted(A: sps.csr_matrix) -> tuple[sps.csr_matrix, float, Any]:
+    """(S = A - mu I, mu = trace(A) / n, the lazy norm information of S at scale 1), kept per matrix
+    content (its shape and CSR arrays hashed), so that an equal matrix built again is found too."""
+    h = hashlib.blake2b(repr((A.shape, A.data.dtype, A.indices.dtype)).encode(), digest_size=20)
+    for arr in (A.indptr, A.indices, A.data):
+        h.update(np.ascontiguousarray(arr).tobytes())
+    key = h.digest()
+    with _shifted_lock:
+        hit = _shifted_cache.get(key)
+        if hit is not None:
+            _shifted_cache.move_to_end(key)
+            return hit
+    ident_like, trace, one_norm, NormInfo, _ = _SCIPY_EXPM
+    mu = trace(A) / float(A.shape[0])
+    S = (A - mu * ident_like(A)).tocsr()
+    made = (S, mu, NormInfo(1.0 * S, A_1_norm=one_norm(S), ell=2))
+    with _shifted_lock:
+        _shifted_cache[key] = made
+        while len(_shifted_cache) > _SHIFTED_KEEP:
+            _shifted_cache.popitem(last=False)
+    return made
 
 
 def _scipy_expm_parts():

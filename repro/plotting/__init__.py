@@ -10,6 +10,7 @@ backend is left alone, and drawing works on a machine without a display.
 from __future__ import annotations
 
 import contextlib
+import io
 from importlib import resources
 from pathlib import Path
 from typing import Any, Iterator
@@ -40,21 +41,39 @@ def close(fig: Figure) -> None:
         plt.close(fig)
 
 
+#: the formats every figure is saved in
+FORMATS = ("png", "pdf")
+
+
+def render(fig: Figure) -> dict[str, bytes]:
+    """``fig`` as PNG and PDF bytes (:data:`FORMATS`), with the pinned settings.
+
+    One tight bounding box (``savefig.bbox: tight``, padded by ``savefig.pad_inches``) crops both
+    formats: it is measured once, by a draw without rendering, instead of once per format.  The PDF
+    carries no creation date, so equal figures give equal bytes.
+    """
+    out = {}
+    with style():
+        fig.draw_without_rendering()
+        bbox = fig.get_tightbbox().padded(matplotlib.rcParams["savefig.pad_inches"])
+        for fmt in FORMATS:
+            buf = io.BytesIO()
+            fig.savefig(buf, format=fmt, bbox_inches=bbox, metadata={"CreationDate": None} if fmt == "pdf" else None)
+            out[fmt] = buf.getvalue()
+    return out
+
+
 def save(fig, path: str | Path, provenance: dict[str, Any] | None = None,
          inputs: list[dict[str, Any]] | None = None) -> list[Path]:
-    """Save ``fig`` as ``path``.png and ``path``.pdf atomically, each with a provenance sidecar
-    (``inputs``: the results it was drawn from, see :func:`repro.provenance.inputs_of`)."""
+    """Save ``fig`` as ``path``.png and ``path``.pdf (:func:`render`) atomically, each with a provenance
+    sidecar (``inputs``: the results it was drawn from, see :func:`repro.provenance.inputs_of`)."""
     from .. import provenance as prov
-    from ..io import write_atomic
 
     path = Path(path)
     out = []
-    with style():  # the pinned savefig settings (dpi, tight bounding box) apply when saving
-        for ext in ("png", "pdf"):
-            target = path.with_suffix(f".{ext}")
-            meta = {"CreationDate": None} if ext == "pdf" else None
-            write_atomic(target, lambda p, e=ext, m=meta: fig.savefig(p, format=e, metadata=m))
-            prov.write(target, provenance or prov.collect(), inputs)
-            out.append(target)
+    for ext, blob in render(fig).items():
+        target = prov.write_file(path.with_suffix(f".{ext}"), lambda p, b=blob: p.write_bytes(b),
+                                 provenance or prov.collect(), inputs)
+        out.append(target)
     close(fig)
     return out

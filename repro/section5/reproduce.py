@@ -23,7 +23,6 @@ and its outputs are bit-identical to an uninterrupted run's.
 
 from __future__ import annotations
 
-import io
 import json
 import time
 from pathlib import Path
@@ -124,25 +123,17 @@ def _table_bytes(frame: pd.DataFrame) -> bytes:
     return frame.to_csv(index=False, float_format="%.12g").encode()
 
 
-def _figure_bytes(fig, fmt: str) -> bytes:
-    from ..plotting import style
+def _draw(path: Path, make, record: dict[str, Any], inputs: list[dict[str, Any]]) -> list[Path]:
+    """Draw a figure (PNG and PDF, :func:`repro.plotting.render`) unless both are up to date; the
+    files."""
+    from ..plotting import FORMATS, close, render
 
-    buf = io.BytesIO()
-    with style():
-        fig.savefig(buf, format=fmt, metadata={"CreationDate": None} if fmt == "pdf" else None)
-    return buf.getvalue()
-
-
-def _draw(path: Path, make, record: dict[str, Any], inputs: list[dict[str, Any]]) -> list[str]:
-    """Draw a figure (PNG and PDF) unless both are up to date; the relative paths written."""
-    from ..plotting import close
-
-    targets = [path.with_suffix(".png"), path.with_suffix(".pdf")]
+    targets = [path.with_suffix(f".{fmt}") for fmt in FORMATS]
     if not all(_up_to_date(t, inputs, record["config_key"]) for t in targets):
         fig = make()
         try:
-            for t in targets:
-                _put(t, _figure_bytes(fig, t.suffix[1:]), record, inputs)
+            for t, blob in zip(targets, render(fig).values()):
+                _put(t, blob, record, inputs)
         finally:
             close(fig)
     return targets
