@@ -64,9 +64,6 @@ def generate(data: str | Path | None = None, quick: bool = False, log: Log = Non
     from importlib.util import find_spec
 
     from ..io import clean_temporaries
-    from ..section5.mode import Mode
-    from ..section5.reproduce import read_manifest, reproduce
-    from .bench_cache import bench
     from .check_cache import not_passed, report
 
     opts = options or DataOptions(quick=quick)
@@ -87,7 +84,12 @@ def generate(data: str | Path | None = None, quick: bool = False, log: Log = Non
     wall["checks"] = checks.seconds
     say(f"  {len(checks.records)} checks in {checks.seconds:.0f} s; {bad} not passed with their control caught", log)
 
-    # the Section V reproduction, and the book's index of it
+    # the Section V reproduction, and the book's index of it (its solvers imported only now: the
+    # check workers above start without waiting for them)
+    from ..section5.mode import Mode
+    from ..section5.reproduce import read_manifest, reproduce
+    from .bench_cache import bench
+
     say(f"Section V reproduction ({mode}) ...", log)
     t0 = time.perf_counter()
     out = folder / "reproduce"
