@@ -257,13 +257,17 @@ def test_expm_action_estimates_the_norms_once_per_matrix_and_scales_them_by_t(mo
     real = scipy_expm._onenormest_matrix_power
     monkeypatch.setattr(scipy_expm, "_onenormest_matrix_power", lambda *a, **k: estimates.append(1) or real(*a, **k))
     stepping._shifted_cache.clear()
-    times = [10.0**k / op.rate for k in range(-1, 4)]
+    times = [10.0**k for k in range(-1, 4)]  # for a matrix of 1-norm about 2: t ||A|| from 0.2 to 2000
+
+    def minus_a():  # a new, equal matrix each time
+        return (-op.matrix / op.rate).tocsr()
+
     with np.errstate(under="ignore"):
-        ours = [stepping.expm_action((-op.matrix).tocsr(), y, t) for t in times]  # a new, equal matrix each time
+        ours = [stepping.expm_action(minus_a(), y, t) for t in times]
         first = len(estimates)
-        again = [stepping.expm_action((-op.matrix).tocsr(), y, t) for t in times]
+        again = [stepping.expm_action(minus_a(), y, t) for t in times]
         second = len(estimates)
-        theirs = [spla.expm_multiply(-t * op.matrix, y) for t in times]
+        theirs = [spla.expm_multiply(t * minus_a(), y) for t in times]
     assert first > 0 and second == first  # the second round estimated nothing
     assert len(estimates) - second >= first  # scipy itself estimates at every step
     assert len(stepping._shifted_cache) == 1

@@ -83,3 +83,17 @@ def test_every_check_deciding_by_a_random_test_is_statistical():
         uses = any(m in _code(check.run, module) for m in STATISTICAL_MARKERS)
         assert uses == check.statistical, (f"{check.key}: uses a random test: {uses}, registered statistical="
                                            f"{check.statistical}")
+
+
+def test_a_long_time_run_is_extended_only_while_its_contraction_can_reach_the_tolerance():
+    """The stopping rule of the long-time limit checks (theorems.semilinear_inputs.long_time_check):
+    a run keeps doubling its horizon while contracting by its last ratio per doubling could still
+    bring it below the tolerance in the doublings left."""
+    from theorems.semilinear_inputs import hopeless_extension
+
+    tol = 0.05
+    assert hopeless_extension(0.2, 0.2, 2, tol)  # stalled (the control, a target of mass 0.8)
+    assert not hopeless_extension(0.4, 0.2, 2, tol)  # halves per doubling: 0.2 -> 0.05, just there
+    assert hopeless_extension(0.4, 0.2, 1, tol)  # one doubling left: 0.1 > 0.05
+    assert not hopeless_extension(0.2, 0.0, 0, tol)  # a run that reached 0 is done, not hopeless
+    assert not hopeless_extension(0.09, 0.06, 3, tol)  # 0.06 * (2/3)^3 = 0.018

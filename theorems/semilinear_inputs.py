@@ -256,6 +256,13 @@ def continued(model: ClosedLoop, tr: Trajectory, times: np.ndarray, dt: float) -
                       np.concatenate([tr.y2, more.y2]))
 
 
+def hopeless_extension(before: float, after: float, doublings_left: int, tol: float) -> bool:
+    """True when a run whose figure went from ``before`` to ``after`` over its last doubling of the
+    horizon cannot reach ``tol`` in the ``doublings_left`` doublings allowed, were it to keep
+    contracting by after / before per doubling (a stalled run, ratio about 1, stops at once)."""
+    return after > 0 and after * (after / before) ** doublings_left > tol
+
+
 def long_time_check(graph: WeightedGraph, control: bool, T0: float, tol: float, k_lo: float, examples: int,
                     times: Callable[[float], Any], measure: Callable[[ClosedLoop, Trajectory, ReactionSpec], tuple[float, dict]],
                     summary: Callable[[list[dict]], dict] | None = None) -> Outcome:
@@ -287,8 +294,7 @@ def long_time_check(graph: WeightedGraph, control: bool, T0: float, tol: float, 
             horizon *= 2
             new, row = measure(model, tr, x[2])
             left = int(round(np.log2(EXTEND * T / horizon)))
-            hopeless = new > 0 and new * (new / value) ** left > tol
-            value = new
+            value, hopeless = new, hopeless_extension(value, new, left, tol)
             if hopeless:
                 break
         rows.append({**row, "horizon": horizon})
