@@ -1,6 +1,7 @@
 """Processes that never outlive ``repro book``: the child it runs, and the check workers.
 
-:func:`run_child` runs a command as a child in a process group of its own; :func:`ending_workers`
+:func:`run_child` runs a command as a child in a process group of its own (:func:`child_process`
+starts one that runs beside the caller); :func:`ending_workers`
 makes SIGTERM and SIGINT end the worker processes of :mod:`multiprocessing` (the check workers
 of ``theorems.runner``, which also watch their parent and end when it is killed outright).
 """
@@ -61,27 +62,36 @@ def _terminate(signum: int, frame: Any) -> None:
     raise SystemExit(128 + signum)
 
 
+@contextlib.contextmanager
+def child_process(cmd: list[str], *, cwd: str | os.PathLike | None = None, env: dict[str, str] | None = None,
+                  stdout: IO[str] | int | None = subprocess.DEVNULL, stderr: IO[str] | int | None = subprocess.PIPE
+                  ) -> Iterator[subprocess.Popen]:
+    """``cmd`` started now as a child that never outlives this process, running beside the body,
+    which waits for it (``proc.wait()``, ``proc.communicate()``).
+
+    The child leads a process group of its own; on Linux it gets SIGKILL when this process dies,
+    however it dies.  When the body raises (an interrupt included, a timeout, any other exception)
+    the child's whole group is ended before the exception goes on.
+    """
+    proc = subprocess.Popen(cmd, cwd=cwd, env=env, stdout=stdout, stderr=stderr, text=True,
+                            start_new_session=True, preexec_fn=_die_with(os.getpid(), _libc()))
+    try:
+        yield proc
+    except BaseException:
+        _end_group(proc)
+        raise
+
+
 def run_child(cmd: list[str], *, cwd: str | os.PathLike | None = None, env: dict[str, str] | None = None,
               stdout: IO[str] | int | None = subprocess.DEVNULL, stderr: IO[str] | int = subprocess.PIPE,
               timeout: float | None = None) -> subprocess.CompletedProcess[str]:
-    """Run ``cmd`` as a child that never outlives this process (its stderr is returned as text
-    unless ``stderr`` sends it elsewhere).
-
-    The child leads a process group of its own.  When this process is interrupted (SIGINT, or
-    SIGTERM while the child runs, or a timeout or any other exception) the whole group is ended
-    before the exception goes on.  On Linux the child also gets SIGKILL when this process dies,
-    however it dies, so a ``kill -9`` of ``repro book`` leaves no build behind.
-    """
+    """Run ``cmd`` as a child (:func:`child_process`) and wait for it; its stderr is returned as text
+    unless ``stderr`` sends it elsewhere.  SIGTERM while it runs ends it, as SIGINT does."""
     main = threading.current_thread() is threading.main_thread()
     previous = signal.signal(signal.SIGTERM, _terminate) if main else None
     try:
-        proc = subprocess.Popen(cmd, cwd=cwd, env=env, stdout=stdout, stderr=stderr, text=True,
-                                start_new_session=True, preexec_fn=_die_with(os.getpid(), _libc()))
-        try:
+        with child_process(cmd, cwd=cwd, env=env, stdout=stdout, stderr=stderr) as proc:
             _, err = proc.communicate(timeout=timeout)
-        except BaseException:
-            _end_group(proc)
-            raise
     finally:
         if main:
             signal.signal(signal.SIGTERM, previous)

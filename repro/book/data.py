@@ -4,21 +4,26 @@
 
 * ``checks.json``: the check report (``repro check --json [--quick]``), assembled from the
   per-module cache ``cache/checks/`` (:mod:`repro.book.check_cache`);
-* ``reproduce/``: the Section V reproduction (:func:`repro.section5.reproduce.reproduce`, with
-  its own task cache), and ``reproduction.json``, the book's index of its results and tables;
+* ``reproduce/``: the Section V reproduction (``repro reproduce``, with its own task cache; its
+  log in ``reproduce.log``), and ``reproduction.json``, the book's index of its results, figures
+  and tables;
 * ``bench.json``: the benchmark records with the facts of the machine that measured them, from
   ``cache/bench/`` (:mod:`repro.book.bench_cache`);
 * ``mode.json``: the mode, the counts, the wall times and the provenance of the build that last
   changed the data.
 
-All steps run in this process.  A file whose content is unchanged is not written again (nor its
-sidecar), so a rebuild with nothing changed leaves every file the pages read as it was.  A
-failing check is a finding the book shows, not a build error.
+The checks run in this process (with their worker processes) and the reproduction beside them,
+as a child process (:func:`repro.book.children.child_process`: it ends with this process however
+this one ends); the benchmarks run after both, alone.  A file whose content is unchanged is not
+written again (nor its sidecar), so a rebuild with nothing changed leaves every file the pages
+read as it was.  A failing check is a finding the book shows, not a build error.
 """
 
 from __future__ import annotations
 
 import json
+import subprocess
+import sys
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -27,10 +32,13 @@ from typing import Any
 from .. import provenance
 from ..errors import ReproInputError
 from . import keyed
-from .layout import Log, data_folder, default_jobs, say
+from .children import child_process
+from .layout import Log, data_folder, default_jobs, root, say
 
 #: the files of a data folder that the chapters read
 FILES = ("mode.json", "checks.json", "bench.json", "reproduction.json")
+#: the log of the reproduction (a child process), in the data folder
+REPRODUCE_LOG = "reproduce.log"
 #: the keys of the reproduction's manifest that the book's index keeps
 INDEX = ("mode", "code", "results", "figures", "tables")
 
@@ -74,35 +82,48 @@ def generate(data: str | Path | None = None, quick: bool = False, log: Log = Non
     wall: dict[str, float] = {}
     t_all = time.perf_counter()
 
-    # the theorem checks: a failed check or an uncaught control is a finding, shown in the book
-    say(f"checks ({mode}) ...", log)
-    checks = report(opts.quick, opts.jobs, folder / "cache" / "checks", command, log)
-    bad = not_passed(checks.records)
-    inputs = provenance.inputs_of(checks.entries, folder)
-    _write(folder / "checks.json", checks.records, provenance.config_key(["checks", mode]),
-           {"mode": mode, "checks": len(checks.records)}, mode, command, inputs)
-    wall["checks"] = checks.seconds
-    say(f"  {len(checks.records)} checks in {checks.seconds:.0f} s; {bad} not passed with their control caught", log)
+    # the Section V reproduction runs beside the checks, as a child (``repro reproduce``, its log in
+    # reproduce.log): the two fill each other's idle time on the cores (the checks' last units,
+    # the reproduction's figures, drawn in one process)
+    out = folder / "reproduce"
+    # the runs on as many Dask workers as the checks have processes (in its own process without Dask)
+    workers = opts.jobs if opts.jobs > 1 and find_spec("distributed") is not None else 1
+    script = Path(sys.executable).with_name("repro")  # so the reproduction's provenance names its command
+    cmd = [*([str(script)] if script.is_file() else [sys.executable, "-m", "repro.cli"]), "reproduce", "--out", str(out),
+           "--workers", str(workers), *([] if opts.quick else ["--full"])]
+    t0 = time.perf_counter()
+    say(f"checks ({mode}), and beside them the Section V reproduction ({mode}, log: {folder / REPRODUCE_LOG}) ...",
+        log)
+    with open(folder / REPRODUCE_LOG, "w") as fh, \
+            child_process(cmd, cwd=root(), stdout=fh, stderr=subprocess.STDOUT) as child:
+        # the theorem checks: a failed check or an uncaught control is a finding, shown in the book
+        checks = report(opts.quick, opts.jobs, folder / "cache" / "checks", command, log)
+        bad = not_passed(checks.records)
+        inputs = provenance.inputs_of(checks.entries, folder)
+        _write(folder / "checks.json", checks.records, provenance.config_key(["checks", mode]),
+               {"mode": mode, "checks": len(checks.records)}, mode, command, inputs)
+        wall["checks"] = checks.seconds
+        say(f"  {len(checks.records)} checks in {checks.seconds:.0f} s; {bad} not passed with their control caught",
+            log)
+        code = child.wait()
+    if code != 0:
+        tail = (folder / REPRODUCE_LOG).read_text(errors="replace").strip().splitlines()[-1:] or ["no output"]
+        raise ReproInputError(f"the Section V reproduction failed (exit {code}): {tail[0][:300]} "
+                              f"(full log: {folder / REPRODUCE_LOG})")
 
-    # the Section V reproduction, and the book's index of it (its solvers imported only now: the
-    # check workers above start without waiting for them)
-    from ..section5.mode import Mode
-    from ..section5.reproduce import read_manifest, reproduce
+    # the book's index of the reproduction
+    from ..section5.reproduce import TIMINGS, read_manifest
     from .bench_cache import bench
 
-    say(f"Section V reproduction ({mode}) ...", log)
-    t0 = time.perf_counter()
-    out = folder / "reproduce"
-    # the runs on as many Dask workers as the checks had processes (in this process without Dask)
-    workers = opts.jobs if opts.jobs > 1 and find_spec("distributed") is not None else None
-    manifest = reproduce(out, Mode(full=not opts.quick), workers=workers, progress=False, command=command)
     index = {k: v for k, v in read_manifest(out).items() if k in INDEX}
     files = [p for ps in index["results"].values() for p in ps] + list(index["tables"].values())
     _write(folder / "reproduction.json", index, provenance.config_key(["reproduction", mode]), {"mode": mode},
            mode, command, provenance.inputs_of([out / p for p in files], folder))
-    wall["reproduce"] = time.perf_counter() - t0
-    tasks = manifest.get("tasks", {})
-    say(f"  done in {wall['reproduce']:.0f} s ({tasks.get('computed', 0)} runs computed, "
+    timings = json.loads((out / TIMINGS).read_text())
+    wall["reproduce"] = float(timings["wall"]["total"])
+    wall["checks and reproduce, side by side"] = time.perf_counter() - t0
+    tasks = timings.get("tasks", {})
+    say(f"  reproduction done in {wall['reproduce']:.0f} s ({tasks.get('computed', 0)} runs computed, "
         f"{tasks.get('from_cache', 0)} from the cache)", log)
 
     # the benchmarks
@@ -118,7 +139,7 @@ def generate(data: str | Path | None = None, quick: bool = False, log: Log = Non
     prov = provenance.collect(config={"mode": mode}, mode=mode, key=key, command=command)
     record = {"mode": mode, "quick": opts.quick, "checks_exit_code": int(bad > 0), "checks": len(checks.records),
               "checks_not_passed": bad, "checks_run": list(checks.run), "bench_cached": benched.cached,
-              "reproduce_wall": manifest.get("wall", {}), "wall": wall, "provenance": prov}
+              "reproduce_wall": timings.get("wall", {}), "wall": wall, "provenance": prov}
     mode_json = folder / "mode.json"
     inputs = provenance.inputs_of([folder / n for n in FILES if n != "mode.json"], folder)
     if keyed.fresh(mode_json, key, inputs) is None:  # the data changed: this build is the one that made it
