@@ -310,15 +310,24 @@ def test_a_figure_edit_stales_only_the_pages_that_drew_that_figure(tmp_path):
     assert pages.why_stale(drew["so3"], {"A": "1"}) is None
 
 
-def _chunk_loads(order: list[str], cost: dict[str, float], sizes: list[int]) -> list[float]:
-    starts = [sum(sizes[:i]) for i in range(len(sizes))]
-    return [sum(cost[d] for d in order[a:a + n]) for a, n in zip(starts, sizes)]
+def _makespan(order: list[str], cost: dict[str, float], sizes: list[int], nproc: int) -> float:
+    """When the last chunk ends: Sphinx's chunks in order, each to the first free process."""
+    free = [0.0] * nproc
+    start = 0
+    for n in sizes:
+        i = free.index(min(free))
+        free[i] += sum(cost[d] for d in order[start:start + n])
+        start += n
+    return max(free)
 
 
 def test_the_pages_are_read_in_chunks_of_equal_expected_work():
     """Sphinx's -j 2 cuts the sorted pages into chunks of 6, 6 and 1; alphabetically the first chunk
-    holds both costliest pages (errata, convergence).  The balanced order puts them apart and leaves
-    the two chunks read together within the cost of the cheapest page of the pair."""
+    holds both costliest pages (errata, convergence).  With the page times of an idle build, the
+    balanced order ends within 3 % of the best order (all 13!/(6! 6! 1!) splits tried), and the
+    alphabetical one 25 % or more after it."""
+    from itertools import combinations
+
     from repro.book.reading import TABLE, balanced
 
     cost = json.loads((BOOK / TABLE).read_text())
@@ -326,10 +335,13 @@ def test_the_pages_are_read_in_chunks_of_equal_expected_work():
     sizes = [6, 6, 1]
     order = balanced(docs, cost, sizes, 2)
     assert sorted(order) == docs
-    before, after = _chunk_loads(docs, cost, sizes), _chunk_loads(order, cost, sizes)
-    assert max(before[:2]) - min(before[:2]) > 30  # the alphabetical chunks: about 88 s against 45 s
-    assert abs(after[0] - after[1]) <= min(cost[d] for d in docs) + 1e-9, after
-    assert after[2] == min(cost.values())  # the cheapest page comes last, alone
+    best = min(_makespan([*a, *b, *last], cost, sizes, 2)
+               for a in combinations(docs, 6)
+               for rest in [[d for d in docs if d not in a]]
+               for b in combinations(rest, 6)
+               for last in [[d for d in rest if d not in b]])
+    assert _makespan(order, cost, sizes, 2) <= 1.03 * best, (order, best)
+    assert _makespan(docs, cost, sizes, 2) >= 1.25 * best
     assert {"errata", "convergence"} & set(order[:6]) != {"errata", "convergence"}
     assert balanced(docs, cost, [13], 2) == docs and balanced(docs, cost, sizes, 1) == docs  # serial reading
 

@@ -89,8 +89,8 @@ def generate(data: str | Path | None = None, quick: bool = False, log: Log = Non
     # the runs on as many Dask workers as the checks have processes (in its own process without Dask)
     workers = opts.jobs if opts.jobs > 1 and find_spec("distributed") is not None else 1
     script = Path(sys.executable).with_name("repro")  # so the reproduction's provenance names its command
-    cmd = [*([str(script)] if script.is_file() else [sys.executable, "-m", "repro.cli"]), "reproduce", "--out", str(out),
-           "--workers", str(workers), *([] if opts.quick else ["--full"])]
+    program = [str(script)] if script.is_file() else [sys.executable, "-m", "repro.cli"]
+    cmd = [*program, "reproduce", "--out", str(out), "--workers", str(workers), *([] if opts.quick else ["--full"])]
     t0 = time.perf_counter()
     say(f"checks ({mode}), and beside them the Section V reproduction ({mode}, log: {folder / REPRODUCE_LOG}) ...",
         log)
