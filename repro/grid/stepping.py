@@ -22,7 +22,6 @@ from collections import OrderedDict
 from dataclasses import dataclass, field
 from functools import lru_cache
 from math import log, sqrt
-from typing import Any
 
 import numpy as np
 import scipy.sparse as sps
@@ -138,10 +137,13 @@ def expm_action(A: sps.spmatrix, b: np.ndarray, t: float = 1.0) -> np.ndarray:
     plain = sps.issparse(A) and A.format == "csr" and A.dtype == np.float64 and b.ndim == 1 and b.dtype == np.float64
     if _SCIPY_EXPM is None or not plain:
         return spla.expm_multiply(t * A, b)
-    _, _, _, _, fragment = _SCIPY_EXPM
+    fragment = _SCIPY_EXPM[4]
     state = np.random.get_state()  # scipy's norm estimates draw from the global stream
     tol = 2.0**-53
-    S, mu, info = _shifted(A)
+    S, mu, norm, estimates = _shifted(A)
+    _, _, _, NormInfo, _ = _SCIPY_EXPM
+    info = NormInfo(S, A_1_norm=norm, ell=2)
+    info._d = estimates  # this matrix's estimates of ||S^p||^(1/p), shared by every call (scale 1)
     info.set_scale(t)
     m_star, s = (0, 1) if info.onenorm() == 0 else fragment(info, 1, tol, ell=2)
     eta = np.exp(t * mu / float(s))
@@ -155,13 +157,15 @@ def expm_action(A: sps.spmatrix, b: np.ndarray, t: float = 1.0) -> np.ndarray:
 
 #: matrices whose shifted form and norms :func:`_shifted` keeps (least recently used dropped first)
 _SHIFTED_KEEP = 64
-_shifted_cache: OrderedDict[bytes, tuple[sps.csr_matrix, float, Any]] = OrderedDict()
+_shifted_cache: OrderedDict[bytes, tuple[sps.csr_matrix, float, float, dict[int, float]]] = OrderedDict()
 _shifted_lock = threading.Lock()
 
 
-def _shifted(A: sps.csr_matrix) -> tuple[sps.csr_matrix, float, Any]:
-    """(S = A - mu I, mu = trace(A) / n, the lazy norm information of S at scale 1), kept per matrix
-    content (its shape and CSR arrays hashed), so that an equal matrix built again is found too."""
+def _shifted(A: sps.csr_matrix) -> tuple[sps.csr_matrix, float, float, dict[int, float]]:
+    """(S = A - mu I, mu = trace(A) / n, the exact 1-norm of S, the estimates of ||S^p||^(1/p) found so
+    far), kept per matrix content (its shape and CSR arrays hashed), so that an equal matrix built
+    again is found too.  Each call of :func:`expm_action` scales them in a norm information of its
+    own, so calls from several threads do not disturb each other's scale."""
     h = hashlib.blake2b(repr((A.shape, A.data.dtype, A.indices.dtype)).encode(), digest_size=20)
     for arr in (A.indptr, A.indices, A.data):
         h.update(np.ascontiguousarray(arr).tobytes())
@@ -171,10 +175,10 @@ def _shifted(A: sps.csr_matrix) -> tuple[sps.csr_matrix, float, Any]:
         if hit is not None:
             _shifted_cache.move_to_end(key)
             return hit
-    ident_like, trace, one_norm, NormInfo, _ = _SCIPY_EXPM
+    ident_like, trace, one_norm, _, _ = _SCIPY_EXPM
     mu = trace(A) / float(A.shape[0])
     S = (A - mu * ident_like(A)).tocsr()
-    made = (S, mu, NormInfo(1.0 * S, A_1_norm=one_norm(S), ell=2))
+    made: tuple[sps.csr_matrix, float, float, dict[int, float]] = (S, mu, float(one_norm(S)), {})
     with _shifted_lock:
         _shifted_cache[key] = made
         while len(_shifted_cache) > _SHIFTED_KEEP:
