@@ -276,6 +276,32 @@ def test_expm_action_estimates_the_norms_once_per_matrix_and_scales_them_by_t(mo
         np.testing.assert_allclose(o, r, rtol=1e-12, atol=1e-15 * np.abs(r).max())
 
 
+def test_expm_action_calls_with_one_matrix_do_not_share_a_scale(monkeypatch):
+    """A call that starts while another one with the same matrix is choosing its steps (another
+    thread, here a nested call) leaves that choice alone: each call scales norms of its own."""
+    import repro.grid.stepping as stepping
+
+    op = assemble(heisenberg_lattice(HeisenbergBox(), 1 / 6), a=1.5)
+    y = np.random.default_rng(3).random(op.graph.n)
+    minus_a = (-op.matrix / op.rate).tocsr()
+    stepping._shifted_cache.clear()
+    with np.errstate(under="ignore"):
+        alone = stepping.expm_action(minus_a, y, 1000.0)
+        parts = list(stepping._SCIPY_EXPM)
+        choose = parts[4]
+        nested: list = []
+
+        def interleaved(info, *args, **kwargs):
+            if not nested:  # the first choice: another call, at a small t, runs in between
+                nested.append(None)
+                nested[0] = stepping.expm_action(minus_a, y, 0.1)
+            return choose(info, *args, **kwargs)
+
+        monkeypatch.setattr(stepping, "_SCIPY_EXPM", (*parts[:4], interleaved))
+        both = stepping.expm_action(minus_a, y, 1000.0)
+    assert nested[0] is not None and np.array_equal(both, alone)
+
+
 def test_uniformization_compiled_loop_equals_the_python_loop():
     """exp_step's one-call Poisson series (small grids) and its block loop give the same bits."""
     import repro.grid.stepping as stepping
