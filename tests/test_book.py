@@ -346,6 +346,15 @@ def test_the_pages_are_read_in_chunks_of_equal_expected_work():
     assert balanced(docs, cost, [13], 2) == docs and balanced(docs, cost, sizes, 1) == docs  # serial reading
 
 
+def test_the_shipped_page_times_name_exactly_the_pages_of_the_table_of_contents():
+    from repro.book.pages import toc_pages
+    from repro.book.reading import TABLE
+
+    times = json.loads((BOOK / TABLE).read_text())
+    assert sorted(times) == sorted(toc_pages(BOOK))
+    assert all(isinstance(v, (int, float)) and v > 0 for v in times.values())
+
+
 def test_reading_costs_prefer_this_machines_last_execution_and_charge_little_for_a_cached_page(tmp_path):
     from repro.book import reading
 
