@@ -310,6 +310,21 @@ def test_a_figure_edit_stales_only_the_pages_that_drew_that_figure(tmp_path):
     assert pages.why_stale(drew["so3"], {"A": "1"}) is None
 
 
+def test_a_failed_reproduction_beside_the_checks_fails_the_data_step_in_one_line(tmp_path, monkeypatch):
+    """The reproduction runs as a child beside the checks; when it fails, the data step stops with its
+    exit code and last line (and the log's path), and writes no index of it."""
+    from repro.book import check_cache
+    from repro.book.data import REPRODUCE_LOG, DataOptions, generate
+
+    data = tmp_path / "data"
+    data.mkdir()
+    (data / "reproduce").write_text("a file where the reproduction's folder goes\n")
+    monkeypatch.setattr(check_cache, "report", lambda *a, **k: check_cache.CheckRun([], 0, (), 0.0, ()))
+    with pytest.raises(ReproInputError, match=r"reproduction failed \(exit 2\): .*is an existing file, not a folder"):
+        generate(data, options=DataOptions(quick=True, jobs=1))
+    assert (data / REPRODUCE_LOG).is_file() and not (data / "reproduction.json").exists()
+
+
 def _makespan(order: list[str], cost: dict[str, float], sizes: list[int], nproc: int) -> float:
     """When the last chunk ends: Sphinx's chunks in order, each to the first free process."""
     free = [0.0] * nproc

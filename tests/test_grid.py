@@ -245,7 +245,8 @@ def test_expm_action_is_scipys_expm_multiply_bit_for_bit(scale):
 
 def test_expm_action_estimates_the_norms_once_per_matrix_and_scales_them_by_t(monkeypatch):
     """A trajectory of steps with one matrix (rebuilt equal or not) estimates the norms of its powers
-    once; each step is scipy's expm_multiply of t A to rounding, over five decades of t."""
+    once; each step is scipy's expm_multiply of t A to rounding (5e-14 relative: the two round differently,
+    by about s eps after s Taylor steps), over five decades of t."""
     import scipy.sparse.linalg as spla
     import scipy.sparse.linalg._expm_multiply as scipy_expm
 
@@ -273,7 +274,7 @@ def test_expm_action_estimates_the_norms_once_per_matrix_and_scales_them_by_t(mo
     assert len(stepping._shifted_cache) == 1
     for o, a, r in zip(ours, again, theirs):
         np.testing.assert_array_equal(o, a)
-        np.testing.assert_allclose(o, r, rtol=1e-12, atol=1e-15 * np.abs(r).max())
+        np.testing.assert_allclose(o, r, rtol=5e-14, atol=0.0)  # 1.1e-14 seen at t ||A|| = 2000
 
 
 def test_expm_action_calls_with_one_matrix_do_not_share_a_scale(monkeypatch):

@@ -147,7 +147,7 @@ def expm_action(A: sps.spmatrix, b: np.ndarray, t: float = 1.0) -> np.ndarray:
     info.set_scale(t)
     m_star, s = (0, 1) if info.onenorm() == 0 else fragment(info, 1, tol, ell=2)
     eta = np.exp(t * mu / float(s))
-    data = S.data if t == 1.0 else t * S.data
+    data = t * S.data  # exact at t = 1
     F = _taylor_series(S.indptr, S.indices, data, b, int(m_star), int(s), float(eta), tol)
     if np.isfinite(F).all():
         return F
