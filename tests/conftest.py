@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import subprocess
 import time
 from pathlib import Path
 from typing import Callable
@@ -82,6 +83,26 @@ class QuickRuns:
 def quick_runs(once) -> QuickRuns:
     """The session's :class:`QuickRuns`."""
     return QuickRuns(once)
+
+
+@pytest.fixture
+def in_process(capsys):
+    """``in_process(*ARGS)``: ``repro ARGS`` through ``repro.cli.main`` in this process (its imports
+    already paid by the test session), as a CompletedProcess.  For commands that leave the process's
+    state alone (no ``--profile``, no cluster): they behave as from the shell, where the tests of the
+    entry point itself call them."""
+    from repro.cli import main
+
+    def run(*args: str) -> subprocess.CompletedProcess:
+        capsys.readouterr()
+        try:
+            code = main(list(args))
+        except SystemExit as exc:  # argparse
+            code = exc.code if isinstance(exc.code, int) else 2
+        out, err = capsys.readouterr()
+        return subprocess.CompletedProcess(["repro", *args], code, out, err)
+
+    return run
 
 
 #: a run of at least this many tests on pytest-xdist workers compiles the kernels first (below)

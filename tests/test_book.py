@@ -549,15 +549,18 @@ linux_only = pytest.mark.skipif(not Path("/proc/self/stat").is_file(), reason="r
 @pytest.mark.parametrize("sig", [signal.SIGKILL, signal.SIGTERM, signal.SIGINT], ids=lambda s: s.name)
 def test_a_killed_book_leaves_no_check_running(tmp_path, sig):
     """``repro book`` is killed while its check workers (spawned by ``theorems.runner``) run the
-    checks; the workers, and every other child, end with it."""
+    checks and the reproduction beside them has started; the workers, the reproduction, and every
+    other child, end with it."""
     cmd = [sys.executable, "-m", "repro.cli", "book", "--quick", "--jobs", "2", "--out", str(tmp_path / "out"),
            "--data", str(tmp_path / "data")]
     book = subprocess.Popen(cmd, env=_book_extra(tmp_path, True), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     children: list[int] = []
 
-    def workers_started() -> bool:  # both check workers run (past their exec)
+    def workers_started() -> bool:  # both check workers run (past their exec), and the reproduction
         children[:] = _children(book.pid)
-        return sum(any(b"spawn_main" in arg for arg in _cmdline(c)) for c in children) == 2
+        lines = [_cmdline(c) for c in children]
+        return (sum(any(b"spawn_main" in arg for arg in line) for line in lines) == 2
+                and any(b"reproduce" in line for line in lines))
 
     def alive() -> list[int]:
         return [c for c in children if _alive(c)]

@@ -34,10 +34,17 @@ def _check_json(*args: str, env: dict[str, str] | None = None) -> list[dict]:
 
 
 def test_two_jobs_give_the_records_of_one_job_in_the_same_order():
-    """``repro check --jobs 2`` (two spawned workers) against the same pairs run by one job in this process
-    (what ``--jobs 1`` does, without a second interpreter start)."""
-    serial = json.loads(json.dumps([r.to_json() for r in run_pairs(select(CHEAP, ["heisenberg", "sphere"]))]))
-    parallel = _check_json(*CHEAP, "--space", "heisenberg", "--space", "sphere", "--jobs", "2")
+    """Two spawned workers (what ``repro check --jobs 2`` runs) against the same pairs run by one job in
+    this process (``--jobs 1``); ``on_start`` is called once, when the workers run, and by one job at once."""
+    import multiprocessing
+
+    pairs = select(CHEAP, ["heisenberg", "sphere"])
+    seen: list[int] = []
+    serial = [r.to_json() for r in run_pairs(pairs, on_start=lambda: seen.append(0))]
+    parallel = [r.to_json() for r in run_pairs(pairs, jobs=2,
+                                               on_start=lambda: seen.append(len(multiprocessing.active_children())))]
+    assert seen == [0, 2]
+    serial, parallel = json.loads(json.dumps(serial)), json.loads(json.dumps(parallel))
     assert len(serial) == 5
     assert [without_timing(r) for r in parallel] == [without_timing(r) for r in serial]
     assert all("seconds" in r for r in parallel)

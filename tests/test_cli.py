@@ -18,8 +18,8 @@ def repro(*args: str) -> subprocess.CompletedProcess:
     return subprocess.run([sys.executable, "-m", "repro.cli", *args], capture_output=True, text=True, timeout=600)
 
 
-def test_check_json_fields():
-    out = repro("check", "chow/bracket-rank", "--json")
+def test_check_json_fields(in_process):
+    out = in_process("check", "chow/bracket-rank", "--json")
     assert out.returncode == 0, out.stderr
     records = json.loads(out.stdout)
     assert {r["space"] for r in records} >= {"euclidean", "heisenberg"}
@@ -30,11 +30,11 @@ def test_check_json_fields():
         assert r["passed"] and r["negative_control"]["caught"]
 
 
-def test_check_table_and_list():
-    out = repro("check", "eq:Mainsys1hol")
+def test_check_table_and_list(in_process):
+    out = in_process("check", "eq:Mainsys1hol")
     assert out.returncode == 0, out.stderr
     assert "eq:Mainsys1hol/adjoint-symbolic" in out.stdout and "control caught" in out.stdout
-    listing = repro("check", "--list")
+    listing = in_process("check", "--list")
     assert listing.returncode == 0 and "thm:stablin/gap" in listing.stdout
 
 
@@ -61,10 +61,10 @@ def test_bench_json_records_carry_their_same_run_baseline():
     ("check", "thm:nonexistent"),
     ("check", "chow", "--space", "torus"),
     ("bench", "nonexistent-benchmark"),
-    ("check", "--profile", "thorough", "nonexistent"),
+    ("check", "--profile", "thorough", "nonexistent"),  # from the shell: it sets the process's profile
 ])
-def test_user_errors_are_one_line(args):
-    out = repro(*args)
+def test_user_errors_are_one_line(args, in_process):
+    out = repro(*args) if "--profile" in args else in_process(*args)
     assert out.returncode == 2
     lines = [ln for ln in out.stderr.splitlines() if ln.strip()]
     assert len(lines) == 1 and "Traceback" not in out.stderr, out.stderr

@@ -222,6 +222,37 @@ def test_threaded_csr_matvec_is_scipy_bit_for_bit_for_any_thread_count():
         numba.set_num_threads(old)
 
 
+def test_sliced_rows_product_is_the_csr_product_bit_for_bit():
+    """The sliced layout of the compiled series (8 rows side by side, sorted by length, padded): on
+    rows of 0 to 40 entries, n not a multiple of 8, x of both signs with zeros and subnormals, every
+    row's sum is scipy's CSR sum bit for bit; the lanes hold every row once, and a slice is padded
+    only to its own longest row."""
+    import scipy.sparse as sps
+
+    from repro.grid.kernels import SLICE, SlicedRows, _sliced_product
+
+    rng = np.random.default_rng(11)
+    n = 8 * 12 + 5
+    lengths = rng.integers(0, 41, n)
+    lengths[rng.choice(n, 9, replace=False)] = 0
+    rows = np.repeat(np.arange(n), lengths)
+    cols = np.concatenate([np.sort(rng.choice(n, k, replace=False)) for k in lengths])
+    M = sps.csr_matrix((rng.standard_normal(rows.size) * 10.0 ** rng.integers(-8, 9, rows.size), (rows, cols)),
+                       shape=(n, n))
+    L = SlicedRows(M)
+    assert sorted(L.rows) == list(range(L.slots)) and L.slots == SLICE * -(-n // SLICE)
+    held = np.zeros(L.slots, int)
+    held[:n] = lengths
+    assert np.array_equal(L.width, held[L.rows].reshape(-1, SLICE).max(axis=1))
+    assert np.all(np.diff(L.width) <= 0) and L.data.size == SLICE * L.width.sum()
+    for x in (rng.standard_normal(n), np.where(rng.random(n) < 0.3, 0.0, -rng.random(n)),
+              np.full(n, 5e-324) * rng.integers(-3, 4, n)):
+        out = np.full(L.slots, np.nan)
+        _sliced_product(*L.arrays(), x, out)
+        assert np.array_equal(out[:n], M @ x)
+        assert np.array_equal(np.signbit(out[:n]), np.signbit(M @ x))
+
+
 @pytest.mark.parametrize("scale", [0.05, 1.0, 7.0])
 def test_expm_action_is_scipys_expm_multiply_bit_for_bit(scale):
     """The compiled Taylor loop of expm_action replays scipy's expm_multiply operation for operation,
@@ -303,11 +334,14 @@ def test_expm_action_calls_with_one_matrix_do_not_share_a_scale(monkeypatch):
     assert nested[0] is not None and np.array_equal(both, alone)
 
 
-def test_uniformization_compiled_loop_equals_the_python_loop():
-    """exp_step's one-call Poisson series (small grids) and its block loop give the same bits."""
+@pytest.mark.parametrize("lattice", ["euclidean", "heisenberg"])
+def test_uniformization_compiled_loop_equals_the_python_loop(lattice):
+    """exp_step's one-call Poisson series (small grids, sliced rows) and its block loop (CSR rows) give
+    the same bits, also on the Heisenberg lattice, whose rows hold 1 to 28 entries."""
     import repro.grid.stepping as stepping
 
-    op = assemble(euclidean_box_graph(EuclideanBox(), 9), a=2.0)
+    box = lattice == "euclidean"
+    op = assemble(euclidean_box_graph(EuclideanBox(), 9) if box else heisenberg_lattice(HeisenbergBox(), 1 / 6), a=2.0)
     y = np.random.default_rng(6).random(op.graph.n)
     fast = exp_step(op, y, 3.0 / op.rate)
     old = stepping.PARALLEL_MIN_NNZ

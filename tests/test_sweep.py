@@ -277,9 +277,10 @@ def loopback_cluster(tmp_path):
                                       stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL))
         yield address
     finally:
+        # the worker first, while its scheduler still answers its goodbye (a worker whose scheduler has
+        # gone retries until its 20 s wait runs out), then the scheduler
         for p in reversed(procs):
             p.terminate()
-        for p in reversed(procs):
             try:
                 p.wait(timeout=20)
             except subprocess.TimeoutExpired:
@@ -429,12 +430,14 @@ CLI_BAD = [
 
 
 @pytest.mark.parametrize("what,text,extra,message", CLI_BAD, ids=[c[0] for c in CLI_BAD])
-def test_cli_bad_input_is_one_line(tmp_path, what, text, extra, message):
+def test_cli_bad_input_is_one_line(tmp_path, in_process, what, text, extra, message):
+    """From the shell when a cluster is asked for, else in this process (no second interpreter start)."""
     if "--scheduler" in extra:
         need_distributed()
     cfg = write(tmp_path, "bad.toml", text)
     extra = [e.format(port=_free_port()) for e in extra]
-    r = repro("sweep", str(cfg), "--out", str(tmp_path / "out"), *extra, timeout=120)
+    args = ("sweep", str(cfg), "--out", str(tmp_path / "out"), *extra)
+    r = repro(*args, timeout=120) if "--scheduler" in extra else in_process(*args)
     assert r.returncode == 2
     lines = r.stderr.strip().splitlines()
     assert len(lines) == 1, r.stderr

@@ -36,7 +36,7 @@ import time
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from multiprocessing import get_context
 from pathlib import Path
-from typing import Any, Iterator, Sequence
+from typing import Any, Callable, Iterator, Sequence
 
 from .registry import Check, Record, load_all, run_check
 
@@ -287,10 +287,12 @@ def units(pairs: Sequence[tuple[Check, str]]) -> list[list[int]]:
 
 
 def run_pairs(pairs: Sequence[tuple[Check, str]], jobs: int = 1, profile: str | None = None, progress: bool = False,
-              table: Table | None = None) -> list[Record]:
+              table: Table | None = None, on_start: Callable[[], object] | None = None) -> list[Record]:
     """Run every pair (check and negative control) on ``jobs`` processes; records in the order of ``pairs``.
 
-    ``profile`` is the hypothesis profile the workers load (default: the one in force here).
+    ``profile`` is the hypothesis profile the workers load (default: the one in force here);
+    ``on_start`` is called once the workers are started (at once without workers), for work that
+    should run beside the checks but not delay their start.
     """
     from . import profiles
 
@@ -301,8 +303,10 @@ def run_pairs(pairs: Sequence[tuple[Check, str]], jobs: int = 1, profile: str | 
     bar = Progress(pairs, expected, progress)
     try:
         if jobs == 1 or len(pairs) <= 1:
+            if on_start is not None:
+                on_start()
             return _serial(pairs, bar)
-        return _parallel(pairs, jobs, profile or profiles.active(), expected, bar)
+        return _parallel(pairs, jobs, profile or profiles.active(), expected, bar, on_start)
     finally:
         bar.close()
 
@@ -318,7 +322,7 @@ def _serial(pairs: Sequence[tuple[Check, str]], bar: Progress) -> list[Record]:
 
 
 def _parallel(pairs: Sequence[tuple[Check, str]], jobs: int, profile: str, expected: Sequence[float],
-              bar: Progress) -> list[Record]:
+              bar: Progress, on_start: Callable[[], object] | None = None) -> list[Record]:
     groups = units(pairs)
     cost = [sum(expected[i] for i in u) for u in groups]
     order = sorted(range(len(groups)), key=lambda u: (-cost[u], u))  # longest first
@@ -331,6 +335,8 @@ def _parallel(pairs: Sequence[tuple[Check, str]], jobs: int, profile: str, expec
                              initargs=(profile, events, *share)) as pool:
         pending = {pool.submit(_work, [(i, pairs[i][0].key, pairs[i][1]) for i in groups[u]]) for u in order}
         try:
+            if on_start is not None:  # the submits have spawned the workers
+                on_start()
             while pending:
                 done, pending = wait(pending, timeout=1.0, return_when=FIRST_COMPLETED)
                 for fut in done:

@@ -27,7 +27,7 @@ import time
 from dataclasses import dataclass
 from functools import lru_cache
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any, Callable, Sequence
 
 from .. import provenance
 from ..fingerprint import code_text, fingerprint, imported, with_parents
@@ -131,9 +131,11 @@ def _valid(data: Any, module: str, pairs: list[list[str]]) -> list[dict[str, Any
     return recs if ok else None
 
 
-def report(quick: bool, jobs: int, folder: Path, command: str, log: Log = None) -> CheckRun:
+def report(quick: bool, jobs: int, folder: Path, command: str, log: Log = None,
+           on_start: Callable[[], object] | None = None) -> CheckRun:
     """The check report of ``quick`` or full mode, from the cache entries in ``folder`` where their
-    key holds, running the checks of the other modules."""
+    key holds, running the checks of the other modules; ``on_start`` is called once the check
+    workers run (at once when every module comes from the cache)."""
     from theorems import profiles
     from theorems.registry import Check, select
     from theorems.runner import run_pairs
@@ -154,12 +156,15 @@ def report(quick: bool, jobs: int, folder: Path, command: str, log: Log = None) 
         if recs is not None:
             found[module] = recs
     stale = [m for m in by_module if m not in found]
+    if not stale and on_start is not None:
+        on_start()
     say(f"  {len(found)} of {len(by_module)} check modules from the cache" +
         (f"; running {sum(len(by_module[m]) for m in stale)} checks of {len(stale)} on {jobs} process(es)"
          if stale else ""), log)
     if stale:
         pairs = [p for m in stale for p in by_module[m]]
-        records = iter(r.to_json() for r in run_pairs(pairs, jobs=jobs, profile=profile, progress=False))
+        records = iter(r.to_json() for r in run_pairs(pairs, jobs=jobs, profile=profile, progress=False,
+                                                      on_start=on_start))
         for m in stale:
             names = [[c.key, sp] for c, sp in by_module[m]]
             found[m] = [next(records) for _ in names]

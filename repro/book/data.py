@@ -21,6 +21,7 @@ read as it was.  A failing check is a finding the book shows, not a build error.
 
 from __future__ import annotations
 
+import contextlib
 import json
 import subprocess
 import sys
@@ -84,7 +85,8 @@ def generate(data: str | Path | None = None, quick: bool = False, log: Log = Non
 
     # the Section V reproduction runs beside the checks, as a child (``repro reproduce``, its log in
     # reproduce.log): the two fill each other's idle time on the cores (the checks' last units,
-    # the reproduction's figures, drawn in one process)
+    # the reproduction's figures, drawn in one process); it starts once the check workers run, so
+    # that its start-up does not delay theirs, which are the longer path
     out = folder / "reproduce"
     # the runs on as many Dask workers as the checks have processes (in its own process without Dask)
     workers = opts.jobs if opts.jobs > 1 and find_spec("distributed") is not None else 1
@@ -94,10 +96,17 @@ def generate(data: str | Path | None = None, quick: bool = False, log: Log = Non
     t0 = time.perf_counter()
     say(f"checks ({mode}), and beside them the Section V reproduction ({mode}, log: {folder / REPRODUCE_LOG}) ...",
         log)
-    with open(folder / REPRODUCE_LOG, "w") as fh, \
-            child_process(cmd, cwd=root(), stdout=fh, stderr=subprocess.STDOUT) as child:
+    with open(folder / REPRODUCE_LOG, "w") as fh, contextlib.ExitStack() as beside:
+        children: list[subprocess.Popen] = []
+
+        def start_reproduction() -> None:  # once the check workers run: it must not delay their start
+            children.append(beside.enter_context(child_process(cmd, cwd=root(), stdout=fh, stderr=subprocess.STDOUT)))
+
         # the theorem checks: a failed check or an uncaught control is a finding, shown in the book
-        checks = report(opts.quick, opts.jobs, folder / "cache" / "checks", command, log)
+        checks = report(opts.quick, opts.jobs, folder / "cache" / "checks", command, log, on_start=start_reproduction)
+        if not children:  # a report that ran no worker
+            start_reproduction()
+        (child,) = children
         bad = not_passed(checks.records)
         inputs = provenance.inputs_of(checks.entries, folder)
         _write(folder / "checks.json", checks.records, provenance.config_key(["checks", mode]),

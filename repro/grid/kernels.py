@@ -6,6 +6,8 @@ and is what ``repro bench`` measures against the machine's triad bandwidth.
 
 from __future__ import annotations
 
+from functools import cached_property
+
 import numba as nb
 import numpy as np
 import scipy.sparse as sps
@@ -36,18 +38,98 @@ def _csr_matvec_serial(indptr, indices, data, x, out):
     _rows(indptr, indices, data, x, out, 0, out.shape[0])
 
 
+#: rows per slice of :class:`SlicedRows` (the compiled product below sums this many rows side by side)
+SLICE = 8
+
+
+class SlicedRows:
+    """A CSR matrix stored in slices of :data:`SLICE` rows (the SELL-C-sigma layout of Kreutzer et
+    al., SIAM J. Sci. Comput. 36 (2014), with C = 8 and sigma = n): the rows sorted by length, each
+    slice padded to its longest row and stored column by column, so that a product sums 8 rows at
+    once and branches once per slice, not once per row.
+
+    Each row keeps its stored entries in their CSR order and is summed from 0.0 as ``_rows`` sums
+    it; a padding entry is 0.0 times an x the row already reads (its last column), which adds +-0.0:
+    for finite x every row's sum is the CSR sum bit for bit.  ``rows[s * 8 + r]`` is the row held
+    by lane r of slice s (a padding lane holds a slot n, n + 1, ...: products need vectors of
+    ``slots`` entries)."""
+
+    def __init__(self, M: sps.spmatrix) -> None:
+        M = sps.csr_matrix(M, dtype=np.float64)
+        M.sort_indices()
+        n = M.shape[0]
+        nslices = -(-n // SLICE)
+        self.n, self.slots = n, nslices * SLICE
+        lens = np.zeros(self.slots, np.int64)
+        lens[:n] = np.diff(M.indptr)
+        self.rows = np.argsort(-lens, kind="stable").astype(np.int64)
+        self.width = lens[self.rows].reshape(nslices, SLICE).max(axis=1)
+        self.ptr = np.concatenate([[0], np.cumsum(self.width * SLICE)]).astype(np.int64)
+        # position p of slice s: entry j = k // 8 of the row in lane k % 8, k = p - ptr[s]
+        sl = np.repeat(np.arange(nslices), self.width * SLICE)
+        k = np.arange(self.ptr[-1]) - self.ptr[sl]
+        row = self.rows[sl * SLICE + k % SLICE]
+        j, length = k // SLICE, lens[row]
+        start = np.zeros(self.slots, np.int64)
+        start[:n] = M.indptr[:-1]
+        src = start[row] + np.minimum(j, length - 1)  # past a row's end: its last entry, times 0.0
+        if M.shape[1] >= 2**32:  # pragma: no cover
+            raise ValueError("SlicedRows holds column indices as uint32")
+        has = length > 0  # an empty row's lane: 0.0 times x[0]
+        src = np.where(has, src, 0)
+        self.data = np.where(j < length, M.data[src], 0.0)
+        self.indices = np.where(has, M.indices[src], 0).astype(np.uint32)
+
+    def arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """(ptr, width, indices, data, rows): the arguments of the compiled products."""
+        return self.ptr, self.width, self.indices, self.data, self.rows
+
+
+@nb.njit(cache=True, fastmath=False, inline="always")
+def _sliced(ptr, width, indices, data, rows, x, out):
+    """out[rows[8 s + r]] = the sum of lane r of slice s (:class:`SlicedRows`), 8 lanes side by side."""
+    for s in range(width.shape[0]):
+        o = ptr[s]
+        a0 = a1 = a2 = a3 = a4 = a5 = a6 = a7 = 0.0
+        for _ in range(width[s]):
+            a0 += data[o] * x[indices[o]]
+            a1 += data[o + 1] * x[indices[o + 1]]
+            a2 += data[o + 2] * x[indices[o + 2]]
+            a3 += data[o + 3] * x[indices[o + 3]]
+            a4 += data[o + 4] * x[indices[o + 4]]
+            a5 += data[o + 5] * x[indices[o + 5]]
+            a6 += data[o + 6] * x[indices[o + 6]]
+            a7 += data[o + 7] * x[indices[o + 7]]
+            o += 8
+        b = 8 * s
+        out[rows[b]] = a0
+        out[rows[b + 1]] = a1
+        out[rows[b + 2]] = a2
+        out[rows[b + 3]] = a3
+        out[rows[b + 4]] = a4
+        out[rows[b + 5]] = a5
+        out[rows[b + 6]] = a6
+        out[rows[b + 7]] = a7
+
+
 @nb.njit(cache=True, fastmath=False)
-def _poisson_series(indptr, indices, data, y, weights, nblocks):
+def _sliced_product(ptr, width, indices, data, rows, x, out):
+    _sliced(ptr, width, indices, data, rows, x, out)
+
+
+@nb.njit(cache=True, fastmath=False)
+def _poisson_series(ptr, width, indices, data, rows, y, weights, nblocks):
     """``nblocks`` times y <- sum_k weights[k] P^k y (the uniformization loop of
-    ``repro.grid.stepping.exp_step``, one compiled call; the same operations in the same order)."""
+    ``repro.grid.stepping.exp_step``, one compiled call; the same operations in the same order),
+    P in :class:`SlicedRows` layout."""
     n = y.shape[0]
     out = y.copy()
-    term, nxt = np.empty(n), np.empty(n)
+    term, nxt = np.zeros(rows.shape[0]), np.zeros(rows.shape[0])
     for _ in range(nblocks):
-        term[:] = out
+        term[:n] = out
         out *= weights[0]
         for k in range(1, weights.shape[0]):
-            _rows(indptr, indices, data, term, nxt, 0, n)
+            _sliced(ptr, width, indices, data, rows, term, nxt)
             term, nxt = nxt, term
             wk = weights[k]
             for i in range(n):
@@ -56,18 +138,19 @@ def _poisson_series(indptr, indices, data, y, weights, nblocks):
 
 
 @nb.njit(cache=True, fastmath=False)
-def _taylor_series(indptr, indices, data, b, m_star, s, eta, tol):
+def _taylor_series(ptr, width, indices, data, rows, b, m_star, s, eta, tol):
     """The Taylor loop of scipy's ``expm_multiply`` (``_expm_multiply_simple_core`` at t = 1,
-    Al-Mohy and Higham 2011, alg. 3.2) for the shifted CSR matrix, operation for operation."""
+    Al-Mohy and Higham 2011, alg. 3.2) for the shifted matrix in :class:`SlicedRows` layout,
+    operation for operation."""
     n = b.shape[0]
     F = b.copy()
     B = b.copy()
-    AB = np.empty(n)
+    AB = np.zeros(rows.shape[0])
     for _ in range(s):
         c1 = np.max(np.abs(B))
         for j in range(m_star):
             coeff = 1.0 / float(s * (j + 1))
-            _rows(indptr, indices, data, B, AB, 0, n)
+            _sliced(ptr, width, indices, data, rows, B, AB)
             for i in range(n):
                 B[i] = coeff * AB[i]
                 F[i] = F[i] + B[i]
@@ -104,6 +187,11 @@ class CSRMatVec:
     @property
     def nnz(self) -> int:
         return int(self.data.size)
+
+    @cached_property
+    def sliced(self) -> SlicedRows:
+        """The matrix in :class:`SlicedRows` layout (for the compiled series of ``repro.grid.stepping``)."""
+        return SlicedRows(sps.csr_matrix((self.data, self.indices, self.indptr), shape=self.shape))
 
     def bytes_per_product(self) -> int:
         """Compulsory memory traffic of one product: values, indices, row pointers, x and y."""

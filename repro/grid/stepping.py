@@ -35,7 +35,7 @@ from ..errors import (
     require_nonnegative_scalar,
     require_positive_scalar,
 )
-from .kernels import PARALLEL_MIN_NNZ, CSRMatVec, _poisson_series, _taylor_series
+from .kernels import PARALLEL_MIN_NNZ, CSRMatVec, SlicedRows, _poisson_series, _taylor_series
 from .operator import GeneratorA
 
 #: largest q*t handled in one uniformization block (keeps Poisson weights well inside float range)
@@ -105,7 +105,7 @@ def exp_step(op: GeneratorA, y: np.ndarray, t: float, method: str = "uniformizat
     nblocks = _blocks(q * t)
     weights = _poisson_weights(q * t / nblocks, tol / nblocks)
     if matvec.nnz < PARALLEL_MIN_NNZ:  # the loop below in one compiled call, bit for bit
-        out = _poisson_series(matvec.indptr, matvec.indices, matvec.data, y, weights, nblocks)
+        out = _poisson_series(*matvec.sliced.arrays(), y, weights, nblocks)
         if np.isfinite(out).all():
             return out  # else the loop below raises where numpy's floating-point checks say
     out = y.copy()
@@ -140,15 +140,15 @@ def expm_action(A: sps.spmatrix, b: np.ndarray, t: float = 1.0) -> np.ndarray:
     fragment = _SCIPY_EXPM[4]
     state = np.random.get_state()  # scipy's norm estimates draw from the global stream
     tol = 2.0**-53
-    S, mu, norm, estimates = _shifted(A)
+    S, sliced, mu, norm, estimates = _shifted(A)
     _, _, _, NormInfo, _ = _SCIPY_EXPM
     info = NormInfo(S, A_1_norm=norm, ell=2)
     info._d = estimates  # this matrix's estimates of ||S^p||^(1/p), shared by every call (scale 1)
     info.set_scale(t)
     m_star, s = (0, 1) if info.onenorm() == 0 else fragment(info, 1, tol, ell=2)
     eta = np.exp(t * mu / float(s))
-    data = t * S.data  # exact at t = 1
-    F = _taylor_series(S.indptr, S.indices, data, b, int(m_star), int(s), float(eta), tol)
+    ptr, width, indices, data, rows = sliced.arrays()
+    F = _taylor_series(ptr, width, indices, t * data, rows, b, int(m_star), int(s), float(eta), tol)  # exact at t = 1
     if np.isfinite(F).all():
         return F
     np.random.set_state(state)  # scipy's own run, with its floating-point errors, from the same stream
@@ -157,13 +157,13 @@ def expm_action(A: sps.spmatrix, b: np.ndarray, t: float = 1.0) -> np.ndarray:
 
 #: matrices whose shifted form and norms :func:`_shifted` keeps (least recently used dropped first)
 _SHIFTED_KEEP = 64
-_shifted_cache: OrderedDict[bytes, tuple[sps.csr_matrix, float, float, dict[int, float]]] = OrderedDict()
+_shifted_cache: OrderedDict[bytes, tuple[sps.csr_matrix, SlicedRows, float, float, dict[int, float]]] = OrderedDict()
 _shifted_lock = threading.Lock()
 
 
-def _shifted(A: sps.csr_matrix) -> tuple[sps.csr_matrix, float, float, dict[int, float]]:
-    """(S = A - mu I, mu = trace(A) / n, the exact 1-norm of S, the estimates of ||S^p||^(1/p) found so
-    far), kept per matrix content (its shape and CSR arrays hashed), so that an equal matrix built
+def _shifted(A: sps.csr_matrix) -> tuple[sps.csr_matrix, SlicedRows, float, float, dict[int, float]]:
+    """(S = A - mu I, S in sliced layout, mu = trace(A) / n, the exact 1-norm of S, the estimates of
+    ||S^p||^(1/p) found so far), kept per matrix content (its shape and CSR arrays hashed), so that an equal matrix built
     again is found too.  Each call of :func:`expm_action` scales them in a norm information of its
     own, so calls from several threads do not disturb each other's scale."""
     h = hashlib.blake2b(repr((A.shape, A.data.dtype, A.indices.dtype)).encode(), digest_size=20)
@@ -178,7 +178,8 @@ def _shifted(A: sps.csr_matrix) -> tuple[sps.csr_matrix, float, float, dict[int,
     ident_like, trace, one_norm, _, _ = _SCIPY_EXPM
     mu = trace(A) / float(A.shape[0])
     S = (A - mu * ident_like(A)).tocsr()
-    made: tuple[sps.csr_matrix, float, float, dict[int, float]] = (S, mu, float(one_norm(S)), {})
+    made: tuple[sps.csr_matrix, SlicedRows, float, float, dict[int, float]] = (S, SlicedRows(S), mu,
+                                                                             float(one_norm(S)), {})
     with _shifted_lock:
         _shifted_cache[key] = made
         while len(_shifted_cache) > _SHIFTED_KEEP:
