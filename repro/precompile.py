@@ -131,15 +131,15 @@ class Job:
 
 
 #: the kernels, with their compile seconds measured from an empty cache on the 2-core reference machine
-#: (``compile_share(0, 1)``; the hybrid group on a Dask worker of ``repro reproduce``)
+#: (each group in turn in one process, ``NUMBA_CACHE_DIR`` empty)
 JOBS: tuple[Job, ...] = (
-    Job("box-sde", _box_sde, 37.7),
-    Job("hybrid", _hybrid, 21.5),
-    Job("manifold-sde", _manifold_sde, 10.0),
-    Job("nilmanifold-sde", _nilmanifold_sde, 6.8),
-    Job("grid", _grid, 4.8),
-    Job("estimators", _estimators, 2.2),
-    Job("reactions", _reactions, 0.9),
+    Job("box-sde", _box_sde, 30.1),
+    Job("hybrid", _hybrid, 16.8),
+    Job("manifold-sde", _manifold_sde, 8.8),
+    Job("nilmanifold-sde", _nilmanifold_sde, 7.5),
+    Job("grid", _grid, 8.7),
+    Job("estimators", _estimators, 2.9),
+    Job("reactions", _reactions, 1.0),
 )
 
 
