@@ -28,9 +28,9 @@ class HeatKernel:
         self.s = s
 
     def min(self, t: float) -> float:
-        with np.errstate(under="ignore"):
+        with np.errstate(under="ignore"):  # the kernel's far tail underflows harmlessly to 0
             P = (self.V * np.exp(-t * np.maximum(self.lam, 0.0))) @ self.V.T
-        return float((self.s[:, None] * P * self.s[None, :]).min())
+            return float((self.s[:, None] * P * self.s[None, :]).min())
 
 
 @register("thm:origbnd", "lower-bound", title="Gaussian lower bound: T(t) y0 >= C ||y0||_1 for t >= T",

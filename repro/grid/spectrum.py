@@ -92,8 +92,7 @@ def shifted_inverse(S: sps.spmatrix, sigma: float) -> spla.LinearOperator:
     S + S^T and diagonal pivots.  On the 2401-node nilmanifold check grid it has 0.70 times the fill
     of scipy's default (COLAMD with partial pivoting), factors in 0.71 and solves in 0.56 of its time."""
     n = S.shape[0]
-    lu = spla.splu((S - sigma * sps.identity(n)).tocsc(), permc_spec="MMD_AT_PLUS_A",
-                   options={"SymmetricMode": True})
+    lu = spla.splu((S - sigma * sps.identity(n)).tocsc(), permc_spec="MMD_AT_PLUS_A", options={"SymmetricMode": True})
     return spla.LinearOperator((n, n), matvec=lu.solve, dtype=np.float64)
 
 
@@ -121,8 +120,16 @@ def low_spectrum(op: GeneratorA, k: int = 8, method: str = "auto", tol: float = 
         extra = min(n - 1, k + 6) - k  # a cluster cut by k can lose copies; compute past it
         vals, vecs = _memo(
             _key("shift-invert", n, k, tol, S.indptr, S.indices, S.data, v0),
-            lambda: spla.eigsh(S, k=k + extra, sigma=sigma, which="LM", tol=tol, v0=v0, maxiter=ARPACK_RESTARTS,
-                               OPinv=shifted_inverse(S, sigma)),
+            lambda: spla.eigsh(
+                S,
+                k=k + extra,
+                sigma=sigma,
+                which="LM",
+                tol=tol,
+                v0=v0,
+                maxiter=ARPACK_RESTARTS,
+                OPinv=shifted_inverse(S, sigma),
+            ),
         )
     else:
         import pyamg
