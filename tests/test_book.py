@@ -195,8 +195,10 @@ def fake_checks(monkeypatch):
     ran: list[list[tuple[str, str]]] = []
     code = {"theorems.chow": "a", "theorems.eq_reacp": "b"}
 
-    def run_pairs(todo, jobs=1, profile=None, progress=False):
+    def run_pairs(todo, jobs=1, profile=None, progress=False, on_start=None):
         ran.append([(c.key, sp) for c, sp in todo])
+        if on_start is not None:
+            on_start()
         return [_FakeRecord(c, sp, len(ran)) for c, sp in todo]
 
     monkeypatch.setattr(registry, "select", lambda labels, spaces, include_slow=True: list(pairs))
