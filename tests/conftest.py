@@ -109,6 +109,17 @@ def in_process(capsys):
 PRECOMPILE_MIN_TESTS = 100
 
 
+def _share_the_cores(workers: int) -> None:
+    """A pytest-xdist worker runs the compiled kernels on its share of the cores (one thread each on
+    two cores and two workers): the parallel regions of several workers, each on every core, would
+    oversubscribe them (test_theorems.py on two workers: 150 s with two threads each, 140 s with
+    one).  NUMBA_NUM_THREADS, the most threads a test may ask for, is left as it is: the tests of
+    results for any thread count still run their kernels on 1 and on that many threads."""
+    import numba
+
+    numba.set_num_threads(max(1, min(numba.config.NUMBA_NUM_THREADS, (os.cpu_count() or 1) // max(workers, 1))))
+
+
 def pytest_collection_finish(session) -> None:
     """On pytest-xdist workers, before any test: each worker compiles its share of the numba kernels
     (``repro.precompile``) and waits for the others' shares, so that a fresh checkout compiles every
@@ -116,6 +127,8 @@ def pytest_collection_finish(session) -> None:
     so all decide alike); a worker that waits longer than 5 minutes goes on, and a worker started
     to replace a crashed one (gw2 of 2, ...) takes the share of the one it replaces."""
     worker, count = os.environ.get("PYTEST_XDIST_WORKER"), int(os.environ.get("PYTEST_XDIST_WORKER_COUNT", "1"))
+    if worker:
+        _share_the_cores(count)
     factory = getattr(session.config, "_tmp_path_factory", None)  # absent with -p no:tmpdir
     if not worker or count < 2 or factory is None or len(session.items) < PRECOMPILE_MIN_TESTS:
         return

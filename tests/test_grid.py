@@ -215,7 +215,7 @@ def test_threaded_csr_matvec_is_scipy_bit_for_bit_for_any_thread_count():
     ref = M @ x
     old = numba.get_num_threads()
     try:
-        for threads in sorted({1, old}):
+        for threads in sorted({1, numba.config.NUMBA_NUM_THREADS}):  # (a pytest-xdist worker runs on 1)
             numba.set_num_threads(threads)
             assert np.array_equal(CSRMatVec(M)(x), ref)
     finally:

@@ -71,19 +71,22 @@ def ito_stratonovich() -> dict:
     space = get_space("heisenberg")
     target = CosineTarget(space.lo, space.hi, 0.6, (1, 1, 0))
     st = _streams("ito")
-    N = 40_000
+    # f varies in x1, x2 only: 8 x 8 x 2 cells with N = 10^4 agents have the L1 floor of 8^3 cells with
+    # 4 10^4 (it grows as sqrt(cells / N)), against an L1 distance 0.21 between f and f^2 / int f^2
+    N, T, dt = 10_000, 2.0, 2e-3
     x0 = sample(target, space, st.generator("x0"), N)
-    cells = regular_cells(space.lo, space.hi, (8, 8, 8))
+    cells = regular_cells(space.lo, space.hi, (8, 8, 2))
     pf = cell_masses(cells, target)
     # cell masses of f^2 / int f^2 (midpoint quadrature on a fine sub-grid of each cell)
-    fine = regular_cells(space.lo, space.hi, (64, 64, 8))
+    fine = regular_cells(space.lo, space.hi, (64, 64, 2))
     f2 = target(fine.graph.points) ** 2 * fine.volumes
     p2 = np.bincount(cells.node_of(fine.graph.points), weights=f2, minlength=cells.n)
     p2 /= p2.sum()
-    out = {"target": "f = (1 + 0.6 cos(pi x1) cos(pi x2)) / |Omega| on the Heisenberg box", "N": N, "T": 2.0,
-           "dt": 1e-3, "L1 floor": sampling_floor(pf, N).mean}
+    out = {"target": "f = (1 + 0.6 cos(pi x1) cos(pi x2)) / |Omega| on the Heisenberg box", "N": N, "T": T,
+           "dt": dt, "cells": "8 x 8 x 2", "L1 floor": sampling_floor(pf, N).mean, "L1 between f and f^2/int f^2":
+           float(np.abs(pf - p2).sum())}
     for scheme in ("heun", "ito"):
-        X = simulate(space, x0, [2.0], SDEConfig(dt=1e-3, D=1.0 / space.volume, scheme=scheme), target,
+        X = simulate(space, x0, [T], SDEConfig(dt=dt, D=1.0 / space.volume, scheme=scheme), target,
                      st.child(scheme)).positions[-1]
         c = cells.counts(X)
         out[scheme] = {"L1 to f": l1_distance(c, pf), "L1 to f^2/int f^2": l1_distance(c, p2),
@@ -97,8 +100,8 @@ def ito_stratonovich() -> dict:
                "q_i = r_i(rho~ - y^d).",
          finding="The analysed feedback is K_i(y) = F_i(y_2): the density of the stopped agents.  Summing over all agents "
                  "estimates y_1 + y_2 instead, so moving agents keep others from stopping: in the S^2 example below, "
-                 "with the own term counted as well, about 45% of the agents are still moving at T = 2.4 against 4% for "
-                 "the stopped-agent estimate.  The literal sum also counts the agent itself: a stopped "
+                 "with the own term counted as well, about half of the agents are still moving at T = 2.4 against a "
+                 "few percent for the stopped-agent estimate.  The literal sum also counts the agent itself: a stopped "
                  "agent always sees c(eps) e^{-1} / N_p.  With the Section V Brockett values (N_p = 1000, y^d = c in the "
                  "balls) that own term is 0.44 y^d at eps = 5 and about 5.5e4 times y^d at eps = 0.1, so at "
                  "eps = 0.1 every stopped agent restarts at once: this alone explains 'eps = 0.1 did not converge'.  "
@@ -113,7 +116,7 @@ def kde_agents() -> dict:
     target = lambda x: (1.0 + 0.5 * np.atleast_2d(x)[:, 2]) / space.volume  # noqa: E731
     cells = SphereCells(8, 16)
     p = cells.masses(target, space.volume)
-    N = 2000
+    N = 1000  # the paper's N_p; the moving fractions differ by about 30 binomial standard deviations
     x0 = space.sample_uniform(_streams("kde").generator("x0"), N)
     runs = {}
     for name, opts in (("stopped agents, own term left out (default)", {}),
@@ -126,5 +129,5 @@ def kde_agents() -> dict:
                       "L1 of the state to (0, y^d) at T": l1_distance(cells.counts(run.stopped_positions()), p, N),
                       "restarts / stops": float(run.switches[:, 1].sum() / max(run.switches[:, 0].sum(), 1))}
     return {"own term (Brockett, N_p = 1000)": own, "y^d in the balls (no floor)": yd.c,
-            "S^2 runs (N = 2000, eps = 0.3, k = 2000 |S^2| / 4 pi, T = 2.4)": runs,
+            "S^2 runs (N = 1000, eps = 0.3, k = 2000 |S^2| / 4 pi, T = 2.4)": runs,
             "L1 floor (N i.i.d. draws)": sampling_floor(p / p.sum(), N).mean}
