@@ -342,7 +342,8 @@ def test_the_pages_are_read_in_chunks_of_equal_expected_work():
     """Sphinx's -j 2 cuts the sorted pages into chunks of 6, 6 and 1; alphabetically the first chunk
     holds both costliest pages (errata, convergence).  With the page times of an idle build, the
     balanced order ends within 3 % of the best order (all 13!/(6! 6! 1!) splits tried), and the
-    alphabetical one 25 % or more after it."""
+    alphabetical one 15 % or more after it (18 % with the table measured once the errata evidence
+    was made cheaper; 25 % before)."""
     from itertools import combinations
 
     from repro.book.reading import TABLE, balanced
@@ -358,7 +359,7 @@ def test_the_pages_are_read_in_chunks_of_equal_expected_work():
                for b in combinations(rest, 6)
                for last in [[d for d in rest if d not in b]])
     assert _makespan(order, cost, sizes, 2) <= 1.03 * best, (order, best)
-    assert _makespan(docs, cost, sizes, 2) >= 1.25 * best
+    assert _makespan(docs, cost, sizes, 2) >= 1.15 * best
     assert {"errata", "convergence"} & set(order[:6]) != {"errata", "convergence"}
     assert balanced(docs, cost, [13], 2) == docs and balanced(docs, cost, sizes, 1) == docs  # serial reading
 

@@ -53,3 +53,29 @@ def test_sphere_audit_states_the_sign_of_asmp2():
     assert ev["sign of A = sum X_i^* X_i"] == 1
     assert ev["min <u, A u> / <u, u> over 20 random u on the S^2 grid (n = 8)"] > 0
     assert load_errata()["E-asmp2-sign"].evidence()["largest eigenvalue of A_1^1 (= sum X_i^* X_i >= 0)"] > 0
+
+
+def test_the_ito_reading_settles_to_f_squared_and_the_stratonovich_reading_to_f():
+    """particles-ito-stratonovich: the Heun (Stratonovich) swarm is within the sampling floor of f and far
+    from f^2 / int f^2; the Ito swarm the other way round.  Fixed seeds (the evidence's own streams)."""
+    ev = load_errata()["particles-ito-stratonovich"].evidence()
+    floor, gap = ev["L1 floor"], ev["L1 between f and f^2/int f^2"]
+    assert gap > 2 * floor  # the two laws are told apart at this N
+    heun, ito = ev["heun"], ev["ito"]
+    assert heun["L1 to f"] < 1.25 * floor < heun["L1 to f^2/int f^2"]
+    assert ito["L1 to f^2/int f^2"] < 1.25 * floor < ito["L1 to f"]
+    assert heun["chi2 p-value against f"] > 1e-3 > 1e-10 > ito["chi2 p-value against f"]
+
+
+def test_the_literal_kernel_sum_keeps_about_half_the_agents_moving():
+    """particles-kde-agents: with the sum over all agents about half the swarm still moves at T = 2.4,
+    against a few percent for the stopped-agent estimate; the own-term ratios are the finding's."""
+    e = load_errata()["particles-kde-agents"]
+    ev = e.evidence()
+    (runs,) = [v for k, v in ev.items() if k.startswith("S^2 runs")]
+    last = {k: v["moving fraction at t = 0.6, 1.2, 2.4"][-1] for k, v in runs.items()}
+    assert last["all agents, own term counted (literal eq. kern)"] > 0.35
+    assert max(last["stopped agents, own term left out (default)"], last["stopped agents, own term counted"]) < 0.06
+    own = ev["own term (Brockett, N_p = 1000)"]
+    assert f"{own['eps = 5.0']['ratio to y^d in the balls']:.2f} y^d at eps = 5" in e.finding
+    assert f"about {own['eps = 0.1']['ratio to y^d in the balls']:.1e}".replace("e+0", "e") in e.finding
