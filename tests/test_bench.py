@@ -91,6 +91,9 @@ def test_time_at_error_interpolates_the_front_log_log():
     t, inside = wp.time_at_error(pts, 1e-2)
     assert inside and abs(t - 10.0) < 1e-9
     assert not wp.time_at_error(pts, 1e-4)[1]
+    # a front of one point: its own error is reached, and the flag is a plain bool (JSON records)
+    t, inside = wp.time_at_error([(2.0, 1e-2)], 1e-2)
+    assert t == 2.0 and inside is True and wp.time_at_error([(2.0, 1e-2)], 1e-3)[1] is False
 
 
 def _fake_run(method: str, err: float, wall: float, drift: float, sign: float) -> wp.Run:
@@ -105,11 +108,26 @@ def test_peer_records_keep_mass_drift_and_sign(monkeypatch):
     monkeypatch.setattr(peers, "saved_reference", lambda: {"x3": ref.x3, "bins": ref.bins.tolist(),
                                                            "order_x3": 1.0, "order_bins": 1.0})
     monkeypatch.setattr(peers, "LATTICE_QUICK", (1e-1, 1e-3))
-    monkeypatch.setattr(wp, "lattice", lambda h, repeat=1: _fake_run("repro", h, 10 * h ** -0.5, 1e-15, 0.01))
+    calls: list[tuple] = []
+
+    def lattice(h, repeat=1):
+        calls.append(("repro", h, repeat))
+        return _fake_run("repro", h, 10 * h ** -0.5, 1e-15, 0.01)
+
+    def fipy(e, w, repeat=1):
+        calls.append(("fipy", e, repeat))
+        return _fake_run("fipy", e, w, 1e-8, -0.02)
+
+    monkeypatch.setattr(wp, "lattice", lattice)
     monkeypatch.setattr(peers, "FIPY_QUICK", ((1e-2, 50.0),))
-    monkeypatch.setattr(wp, "fipy", lambda e, w, repeat=1: _fake_run("fipy", e, w, 1e-8, -0.02))
+    monkeypatch.setattr(wp, "fipy", fipy)
     monkeypatch.setattr(peers, "_available", lambda m: m == "fipy")
     (rec,) = peers.peer_benchmarks(quick=True)
+    # each method first runs its cheapest configuration once untimed (imports, kernels loaded), then
+    # its timed runs; the records hold only the timed ones
+    assert calls == [("repro", 1e-1, 1), ("repro", 1e-1, 1), ("repro", 1e-3, 1), ("fipy", 1e-2, 1), ("fipy", 1e-2, 1)]
+    assert [len(r) for r in rec.notes["runs"].values()] == [2, 1]
+    json.dumps(rec.to_json())  # what --json and --save write
     assert rec.notes["mass_drift"] == {"repro": 1e-15, "fipy": 1e-8}
     assert rec.notes["min_over_max0"] == {"repro": 0.01, "fipy": -0.02}
     for runs in rec.notes["runs"].values():

@@ -4,9 +4,10 @@ of the Brockett fields, on [-1, 1]^3, zero flux, an indicator initial condition,
 
 Each method runs over a sequence of resolutions; every run's error in <x3^2> and in L1 (the
 density averaged over the 8^3 cubes of side 1/4) is measured against a converged reference, and
-its wall time is the minimum of repeats.  The figure is the time to reach the same error
-(work-precision): a peer's time at each of its runs over this package's time at that error,
-log-log interpolated along this package's front.
+its wall time is the minimum of repeats, after one untimed run of each method's cheapest
+configuration.  The figure is the time to reach the same error (work-precision): a peer's time
+at each of its runs over this package's time at that error, log-log interpolated along this
+package's front.
 
 Configurations, each the method's best documented one for this problem:
 
@@ -90,7 +91,14 @@ def _reference(levels: list[wp.Run]) -> tuple[wp.Reference, dict[str, Any]]:
 
 
 def _runs(make: Callable[..., wp.Run], configs, repeat: int) -> list[wp.Run]:
-    return [make(*np.atleast_1d(c).tolist(), repeat=repeat) for c in configs]
+    """The timed runs of one method, after one untimed run of its first (cheapest) configuration:
+    imports, compiled kernels loaded from numba's cache and first-call set-up are paid once by every
+    method and timed by none (cold, the coarsest lattice took 0.275 s against 0.0066 s warm, FiPy's
+    n = 16 run 0.42 s against 0.38 s)."""
+    args = [np.atleast_1d(c).tolist() for c in configs]
+    if args:
+        make(*args[0], repeat=1)
+    return [make(*a, repeat=repeat) for a in args]
 
 
 def equal_error(ours: list[wp.Run], theirs: list[wp.Run], ref: wp.Reference) -> dict[str, Any]:
@@ -140,7 +148,7 @@ def _why(table: dict[str, Any], name: str) -> str:
 def peer_benchmarks(quick: bool = False) -> list[BenchRecord]:
     repeat = 1 if quick else 3
     load_before = [round(x, 2) for x in os.getloadavg()]
-    ours = [wp.lattice(h, repeat=repeat) for h in (LATTICE_QUICK if quick else LATTICE)]
+    ours = _runs(wp.lattice, LATTICE_QUICK if quick else LATTICE, repeat)
     if quick:
         saved = saved_reference()
         if saved is None:

@@ -270,7 +270,7 @@ def time_at_error(points: list[tuple[float, float]], err: float) -> tuple[float,
     beyond the front it is extended along its last segment.  Returns (time, interpolated?)."""
     f = front(points)
     if len(f) == 1:
-        return f[0][0], abs(np.log(err / f[0][1])) < 1e-12
+        return f[0][0], bool(abs(np.log(err / f[0][1])) < 1e-12)
     lw = np.log([w for w, _ in f])
     le = np.log([e for _, e in f])
     x = np.log(err)
