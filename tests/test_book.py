@@ -210,10 +210,12 @@ def fake_checks(monkeypatch):
 
 def test_a_cached_check_module_is_reused_and_recomputed_when_its_code_changes(tmp_path, fake_checks):
     check_cache, ran, code = fake_checks
-    first = check_cache.report(True, 1, tmp_path, "test")
+    started: list[int] = []
+    first = check_cache.report(True, 1, tmp_path, "test", on_start=lambda: started.append(len(ran)))
     assert len(ran) == 1 and len(ran[0]) == 4 and set(first.run) == {"theorems.chow", "theorems.eq_reacp"}
-    again = check_cache.report(True, 1, tmp_path, "test")
+    again = check_cache.report(True, 1, tmp_path, "test", on_start=lambda: started.append(len(ran)))
     assert len(ran) == 1 and again.run == () and again.records == first.records  # nothing changed: all reused
+    assert started == [1, 1]  # once per report: when the checks run, and at once when none has to
     code["theorems.eq_reacp"] = "b2"  # one check module's code changed: only its checks run
     third = check_cache.report(True, 1, tmp_path, "test")
     assert ran[-1] == [("eq:reacp/admissible", "euclidean"), ("eq:reacp/admissible", "sphere")]
@@ -321,7 +323,11 @@ def test_a_failed_reproduction_beside_the_checks_fails_the_data_step_in_one_line
     data = tmp_path / "data"
     data.mkdir()
     (data / "reproduce").write_text("a file where the reproduction's folder goes\n")
-    monkeypatch.setattr(check_cache, "report", lambda *a, **k: check_cache.CheckRun([], 0, (), 0.0, ()))
+    def report(*_, on_start, **__):  # every module from the cache: the reproduction starts at once
+        on_start()
+        return check_cache.CheckRun([], 0, (), 0.0, ())
+
+    monkeypatch.setattr(check_cache, "report", report)
     with pytest.raises(ReproInputError, match=r"reproduction failed \(exit 2\): .*is an existing file, not a folder"):
         generate(data, options=DataOptions(quick=True, jobs=1))
     assert (data / REPRODUCE_LOG).is_file() and not (data / "reproduction.json").exists()

@@ -57,7 +57,10 @@ def test_sphere_audit_states_the_sign_of_asmp2():
 
 def test_the_ito_reading_settles_to_f_squared_and_the_stratonovich_reading_to_f():
     """particles-ito-stratonovich: the Heun (Stratonovich) swarm is within the sampling floor of f and far
-    from f^2 / int f^2; the Ito swarm the other way round.  Fixed seeds (the evidence's own streams)."""
+    from f^2 / int f^2; the Ito swarm the other way round.  Fixed seeds (the evidence's own streams).
+    False-failure rate for N i.i.d. draws from the stated law: P(L1 > 1.25 floor) = 1e-4 (2 10^4
+    multinomial samples of these 128 cells: L1 sd 0.006 about the floor 0.089), P(chi2 p < 1e-3) =
+    1e-3; family-wise about 1.2e-3."""
     ev = load_errata()["particles-ito-stratonovich"].evidence()
     floor, gap = ev["L1 floor"], ev["L1 between f and f^2/int f^2"]
     assert gap > 2 * floor  # the two laws are told apart at this N
@@ -69,7 +72,9 @@ def test_the_ito_reading_settles_to_f_squared_and_the_stratonovich_reading_to_f(
 
 def test_the_literal_kernel_sum_keeps_about_half_the_agents_moving():
     """particles-kde-agents: with the sum over all agents about half the swarm still moves at T = 2.4,
-    against a few percent for the stopped-agent estimate; the own-term ratios are the finding's."""
+    against a few percent for the stopped-agent estimate; the own-term ratios are the finding's.
+    Fixed seeds; the bounds are 12, 7 and 5 binomial standard deviations (N = 1000) from the measured
+    fractions 0.545, 0.024 and 0.032, so the false-failure rate is below 1e-6."""
     e = load_errata()["particles-kde-agents"]
     ev = e.evidence()
     (runs,) = [v for k, v in ev.items() if k.startswith("S^2 runs")]

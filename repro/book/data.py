@@ -104,9 +104,7 @@ def generate(data: str | Path | None = None, quick: bool = False, log: Log = Non
 
         # the theorem checks: a failed check or an uncaught control is a finding, shown in the book
         checks = report(opts.quick, opts.jobs, folder / "cache" / "checks", command, log, on_start=start_reproduction)
-        if not children:  # a report that ran no worker
-            start_reproduction()
-        (child,) = children
+        (child,) = children  # report calls on_start once, also when every module came from the cache
         bad = not_passed(checks.records)
         inputs = provenance.inputs_of(checks.entries, folder)
         _write(folder / "checks.json", checks.records, provenance.config_key(["checks", mode]),
