@@ -19,7 +19,7 @@ from math import lgamma
 
 import numba as nb
 import numpy as np
-from scipy import integrate, stats as sps_stats
+from scipy import stats as sps_stats
 
 from ..errors import ReproInputError, as_float_array, require_count, require_nonnegative_scalar, same_shape_arrays
 from ..grid.graph import WeightedGraph
@@ -193,45 +193,52 @@ def regular_cells(lo, hi, n) -> GridCells:
 
 # --------------------------------------------------------------------- cell masses ----
 
-def _disk_rect_area(rho: float, a: float, b: float, c: float, d: float) -> float:
-    """Area of the disk u^2 + v^2 <= rho^2 inside [a, b] x [c, d]."""
+def _disk_rect_area(rho: np.ndarray, a: float, b: float, c: float, d: float) -> np.ndarray:
+    """Area of the disk u^2 + v^2 <= rho^2 inside [a, b] x [c, d], for every radius in ``rho`` (> 0)."""
+    r2 = rho * rho
 
-    def F(x: float, y: float) -> float:  # area of {0 <= u <= x, 0 <= v <= y, u^2 + v^2 <= rho^2}, signed
-        sx, sy = np.sign(x), np.sign(y)
-        x, y = min(abs(x), rho), min(abs(y), rho)
-        if x * x + y * y <= rho * rho:
-            return sx * sy * x * y
-        u0 = np.sqrt(max(rho * rho - y * y, 0.0))
+    def G(u: np.ndarray) -> np.ndarray:  # int_0^u sqrt(rho^2 - s^2) ds, for 0 <= u <= rho
+        return 0.5 * (u * np.sqrt(np.maximum(r2 - u * u, 0.0)) + r2 * np.arcsin(np.minimum(u / rho, 1.0)))
 
-        def G(u: float) -> float:
-            return 0.5 * (u * np.sqrt(max(rho * rho - u * u, 0.0)) + rho * rho * np.arcsin(min(u / rho, 1.0)))
-
-        return sx * sy * (y * u0 + G(x) - G(u0))
+    def F(x: float, y: float) -> np.ndarray:  # area of {0 <= u <= x, 0 <= v <= y, u^2 + v^2 <= rho^2}, signed
+        X, Y = np.minimum(abs(x), rho), np.minimum(abs(y), rho)
+        u0 = np.sqrt(np.maximum(r2 - Y * Y, 0.0))
+        return np.sign(x) * np.sign(y) * np.where(X * X + Y * Y <= r2, X * Y, Y * u0 + G(X) - G(u0))
 
     return F(b, d) - F(a, d) - F(b, c) + F(a, c)
 
 
+#: Gauss-Legendre rule on [0, 1] for the ball-box quadrature (:func:`ball_box_volume`)
+_GL_X, _GL_W = np.polynomial.legendre.leggauss(40)
+_GL_U, _GL_W = (_GL_X + 1.0) / 2.0, _GL_W / 2.0
+
+
 def ball_box_volume(center, radius: float, lo, hi) -> float:
-    """Volume of the ball |x - center| < radius inside the box [lo, hi] (quadrature, ~1e-10 relative)."""
+    """Volume of the ball |x - center| < radius inside the box [lo, hi], to ~1e-13 relative.
+
+    The volume is the integral over x_1 of the disk-rectangle area (closed form) of the slice.  Between
+    the kinks (where the slice's disk meets an edge or a corner of the rectangle) the area is analytic in
+    x_1, and at a kink it behaves like |x_1 - k|^(3/2); on each piece, x_1 = p + (q - p)(3u^2 - 2u^3)
+    makes the integrand smooth in u, which a 40-point Gauss-Legendre rule then integrates.
+    """
     c = np.asarray(center, float)
     lo, hi = np.asarray(lo, float) - c, np.asarray(hi, float) - c
     a, b = max(lo[0], -radius), min(hi[0], radius)
     if a >= b:
         return 0.0
-
-    def area(x1: float) -> float:
-        rho2 = radius * radius - x1 * x1
-        if rho2 <= 0:
-            return 0.0
-        return _disk_rect_area(np.sqrt(rho2), lo[1], hi[1], lo[2], hi[2])
-
-    # the integrand has kinks where the disk meets an edge or a corner of the rectangle
     e2 = [lo[1] ** 2, hi[1] ** 2, lo[2] ** 2, hi[2] ** 2]
     e2 += [u + v for u in e2[:2] for v in e2[2:]]
     kinks = sorted({s * np.sqrt(radius * radius - q) for q in e2 if q < radius * radius for s in (-1.0, 1.0)} | {0.0})
-    kinks = [k for k in kinks if a < k < b]
-    val, _ = integrate.quad(area, a, b, points=kinks or None, epsabs=1e-14 * radius**3, epsrel=1e-11, limit=400)
-    return float(max(val, 0.0))
+    ends = np.array([a, *(k for k in kinks if a < k < b), b])
+    p, q = ends[:-1, None], ends[1:, None]
+    u = _GL_U[None, :]
+    x1 = p + (q - p) * (u * u * (3.0 - 2.0 * u))
+    jac = (q - p) * 6.0 * u * (1.0 - u)
+    rho = np.sqrt(np.maximum(radius * radius - x1 * x1, 0.0))
+    live = rho > 0.0
+    area = np.zeros_like(rho)
+    area[live] = _disk_rect_area(rho[live], lo[1], hi[1], lo[2], hi[2])
+    return float(max(np.sum(area * jac * _GL_W[None, :]), 0.0))
 
 
 def cell_masses(cells: GridCells, target) -> np.ndarray:
