@@ -133,13 +133,13 @@ class Job:
 #: the kernels, with their compile seconds measured from an empty cache on the 2-core reference machine
 #: (each group in turn in one process, ``NUMBA_CACHE_DIR`` empty)
 JOBS: tuple[Job, ...] = (
-    Job("box-sde", _box_sde, 30.1),
-    Job("hybrid", _hybrid, 16.8),
+    Job("box-sde", _box_sde, 26.8),
+    Job("hybrid", _hybrid, 15.1),
     Job("manifold-sde", _manifold_sde, 8.8),
-    Job("nilmanifold-sde", _nilmanifold_sde, 7.5),
-    Job("grid", _grid, 8.7),
-    Job("estimators", _estimators, 2.9),
-    Job("reactions", _reactions, 1.0),
+    Job("nilmanifold-sde", _nilmanifold_sde, 6.7),
+    Job("grid", _grid, 8.2),
+    Job("estimators", _estimators, 3.3),
+    Job("reactions", _reactions, 1.2),
 )
 
 
