@@ -43,15 +43,17 @@ def _box_targets(space):
 
 
 @pytest.mark.parametrize("space_name", ["euclidean", "heisenberg"])
-@pytest.mark.parametrize("scheme,target_name", [("heun", "uniform"), ("heun", "cosine"), ("heun", "balls"),
-                                                ("midpoint", "cosine"), ("midpoint", "balls"), ("ito", "cosine"),
-                                                ("exact", "balls")])
-def test_box_fast_path_equals_the_general_step(space_name, scheme, target_name):
+@pytest.mark.parametrize("scheme,target_name,fields", [
+    ("heun", "uniform", "all"), ("heun", "cosine", "all"), ("heun", "balls", "all"), ("midpoint", "cosine", "all"),
+    ("midpoint", "balls", "all"), ("ito", "cosine", "all"), ("exact", "balls", "all"),
+    ("heun", "cosine", "first"), ("ito", "uniform", "first")])
+def test_box_fast_path_equals_the_general_step(space_name, scheme, target_name, fields):
+    """``fields="first"`` (only X_1 driven: the negative control of thm:stablin's particle check) too."""
     space = get_space(space_name)
     target = _box_targets(space)[target_name]
     D = 1.0 / space.volume if target is None else 1.0 / (space.volume * 2.0)
     x0 = space.sample_uniform(np.random.default_rng(21), 3000)
-    cfg = SDEConfig(dt=2e-3, D=D, scheme=scheme)
+    cfg = SDEConfig(dt=2e-3, D=D, scheme=scheme, fields=fields)
     runs = [simulate(space, x0, [2e-3, 6e-3], cfg, target, Streams(4, ("fast", space_name)), progress=False,
                      fast_paths=fast) for fast in (True, False)]
     assert runs[0].stats["mirrors"] > 100  # the faces are in play

@@ -292,9 +292,10 @@ def displace(space, mode, x, W, lo, hi, tmp, stats):
 
 @nb.njit(cache=True)
 def _run_box_fast(space, mode, scheme, D, sq, nsteps, X, alive, a0, a1, kind, params, ctr, lut, lo, hi, rs, st,
-                  st_pred):
+                  st_pred, nfields):
     """``nsteps`` steps of agents a0 .. a1 - 1 on scalars, the common case of ``_run_box`` (law b = a, a Heun,
-    midpoint or Ito step, a reflecting box), with the stream ``rs`` held in registers."""
+    midpoint or Ito step, a reflecting box), with the stream ``rs`` held in registers; the fields from
+    ``nfields`` on are not driven (their normals are drawn, as by the general step, and set to 0)."""
     h = 1.0 if scheme == 0 else 0.5
     lo0, lo1, lo2 = lo[0], lo[1], lo[2]
     hi0, hi1, hi2 = hi[0], hi[1], hi[2]
@@ -314,6 +315,10 @@ def _run_box_fast(space, mode, scheme, D, sq, nsteps, X, alive, a0, a1, kind, pa
             g2 = 0.0
             if space == EUCLIDEAN:
                 g2, s0, s1, s2, s3 = step_normal(s0, s1, s2, s3)
+                if nfields < 3:
+                    g2 = 0.0
+            if nfields < 2:
+                g1 = 0.0
             v = v_of_f(0, D, f3(kind, params, ctr, lut, x0, x1, x2)) if kind != 0 else D
             if scheme != 4 and kind != 0:
                 s = h * v * sq
@@ -371,7 +376,7 @@ def _run_box(space, mode, scheme, law, D, dt, nsteps, X, alive, region, lo, hi, 
     m = 2 if space == HEISENBERG else d
     sq = np.sqrt(2.0 * dt)
     # the common case runs on scalars: law b = a, a Heun / midpoint / Ito step, a reflecting box
-    fast = fast_paths and law == 0 and (scheme == 0 or scheme == 1 or scheme == 4) and mode != 3 and nfields >= m
+    fast = fast_paths and law == 0 and (scheme == 0 or scheme == 1 or scheme == 4) and mode != 3
     for ch in nb.prange(bounds.shape[0] - 1):
         rs = rng_states[ch]
         a0 = bounds[ch]
@@ -386,7 +391,7 @@ def _run_box(space, mode, scheme, law, D, dt, nsteps, X, alive, region, lo, hi, 
         st_pred = np.zeros(3, np.int64)
         if fast:
             _run_box_fast(space, mode, scheme, D, sq, nsteps, X, alive, a0, a1, kind, params, ctr, lut, lo, hi, rs, st,
-                          st_pred)
+                          st_pred, nfields)
         else:
             for _n in range(nsteps):
                 for a in range(a0, a1):
