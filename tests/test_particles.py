@@ -340,19 +340,19 @@ def test_grid_cells_bin_nodes_to_themselves():
 
 def test_ball_box_volume_meets_the_closed_forms_to_rounding():
     """The quadrature of ``ball_box_volume`` (Gauss-Legendre between the kinks, smoothed at each) against
-    closed forms, to 1e-13 relative: caps cut off by one face, whose slices meet the face's edges (kinks
+    closed forms, to 3e-14 relative (measured: 6e-15 at most): caps cut off by one face, whose slices meet the face's edges (kinks
     in x_1), pi h^2 (3 r - h) / 3; and a ball inside a box split into 6 x 5 x 4 uneven cells, whose
     volumes, each with its own kinks, add up to 4 pi r^3 / 3."""
     r = 0.7
     for h in (0.05, 0.3, 0.7, 1.1, 1.4):
         cap = ball_box_volume((0.1, 0.2, 0.3), r, (-1.0, 0.2 + r - h, -1.0), (1.2, 1.2, 1.3))
-        assert cap == pytest.approx(np.pi * h * h * (3 * r - h) / 3, rel=1e-13), h
+        assert cap == pytest.approx(np.pi * h * h * (3 * r - h) / 3, rel=3e-14, abs=0.0), h
     rng = np.random.default_rng(3)
     edges = [np.sort(np.r_[-1.0, rng.uniform(-0.8, 0.8, k), 1.0]) for k in (5, 4, 3)]
     total = sum(ball_box_volume((0.05, -0.1, 0.15), r, (x0, y0, z0), (x1, y1, z1))
                 for x0, x1 in zip(edges[0][:-1], edges[0][1:]) for y0, y1 in zip(edges[1][:-1], edges[1][1:])
                 for z0, z1 in zip(edges[2][:-1], edges[2][1:]))
-    assert total == pytest.approx(4 * np.pi * r**3 / 3, rel=1e-13)
+    assert total == pytest.approx(4 * np.pi * r**3 / 3, rel=3e-14, abs=0.0)
 
 
 def test_cell_masses_of_targets():
