@@ -29,6 +29,7 @@ import hashlib
 import json
 import os
 import platform
+import re
 import subprocess
 import sys
 from importlib import metadata
@@ -100,12 +101,76 @@ def config_key(config: Any) -> str:
     return hashlib.sha256(text.encode()).hexdigest()[:20]
 
 
+#: the locked reference environment, relative to the root of a source checkout (made by ``.ci/lock``)
+LOCK = "requirements/reference.lock"
+_LOCK_PIN = re.compile(r"^([A-Za-z0-9][A-Za-z0-9._-]*)==([^\s;\\]+)\s*(?:;\s*([^\\]*?))?\s*\\?\s*$")
+_LOCK_RECORD: list[dict[str, Any] | None] = []
+
+
+def _canonical(name: str) -> str:
+    return re.sub(r"[-_.]+", "-", name).lower()
+
+
+def locked_pins(text: str) -> dict[str, str]:
+    """The pins of a lock file (``name==version``, canonical names) that apply to this platform and Python."""
+    pins: dict[str, str] = {}
+    for line in text.splitlines():
+        m = _LOCK_PIN.match(line)
+        if m is None:
+            continue
+        name, version, marker = m.groups()
+        if marker:
+            try:
+                from packaging.markers import Marker
+            except ImportError:  # without packaging every pin is taken to apply
+                pass
+            else:
+                if not Marker(marker).evaluate():
+                    continue
+        pins[_canonical(name)] = version
+    return pins
+
+
+def lock_record(root: str | Path | None = None) -> dict[str, Any] | None:
+    """The lock file of a source checkout: its path, SHA-256, and whether this environment is the locked one.
+
+    ``matches`` is true when every package the lock pins for this platform and Python is installed
+    at its pinned version; ``differs`` names those that are not (the first ten), as
+    ``"name INSTALLED (locked VERSION)"``.  None outside a checkout or when the checkout has no
+    lock file: the recorded versions then say what ran.  With ``root`` None the checkout of this
+    package is read, once per process.
+    """
+    if root is None:
+        if not _LOCK_RECORD:
+            from ._checkout import source_checkout
+
+            checkout = source_checkout()
+            _LOCK_RECORD.append(None if checkout is None else lock_record(checkout))
+        return _LOCK_RECORD[0]
+    path = Path(root) / LOCK
+    if not path.is_file():
+        return None
+    data = path.read_bytes()
+    installed: dict[str, str] = {}
+    for dist in metadata.distributions():
+        name = dist.metadata["Name"]
+        if name:
+            installed.setdefault(_canonical(name), dist.version)
+    differs = [f"{name} {installed.get(name, 'missing')} (locked {version})"
+               for name, version in sorted(locked_pins(data.decode("utf-8")).items())
+               if installed.get(name) != version]
+    return {"file": LOCK, "sha256": hashlib.sha256(data).hexdigest(), "matches": not differs,
+            "differs": differs[:10] + ([f"and {len(differs) - 10} more"] if len(differs) > 10 else [])}
+
+
 def collect(*, seeds: Any = None, config: Any = None, command: str | list[str] | None = None,
             extra: dict[str, Any] | None = None, mode: str | None = None, key: str | None = None) -> dict[str, Any]:
     """The provenance record of a result produced now (``extra`` adds fields, e.g. the cluster).
 
     ``mode`` defaults to ``config["mode"]`` when the configuration names one; ``key`` (the
-    configuration key) defaults to the hash of ``config``.
+    configuration key) defaults to the hash of ``config``.  ``lock`` is :func:`lock_record`: the
+    lock file's path and SHA-256 in a source checkout, and whether the installed packages are the
+    locked ones (None for an installed package, whose ``versions`` say what ran).
     """
     rev = revision()
     if isinstance(command, (list, tuple)):
@@ -116,6 +181,7 @@ def collect(*, seeds: Any = None, config: Any = None, command: str | list[str] |
         "revision": rev,
         "dirty": is_dirty(rev),
         "versions": versions(),
+        "lock": lock_record(),
         "platform": platform.platform(),
         "created": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
         "mode": mode,
