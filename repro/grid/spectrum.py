@@ -150,3 +150,31 @@ def low_spectrum(op: GeneratorA, k: int = 8, method: str = "auto", tol: float = 
     phi = (vecs * s[:, None]) / op.a[:, None]  # psi = M^{-1/2} v, phi = psi / a
     norms = np.sqrt(np.einsum("i,ik,ik->k", op.graph.w * op.a, phi, phi))
     return Spectrum(np.maximum(vals, 0.0) if np.all(vals > -1e-9 * abs(vals).max(initial=1.0)) else vals, phi / norms)
+
+
+def spectral_gap(op: GeneratorA, k: int = 1, tol: float = 1e-8, maxiter: int = 500) -> np.ndarray:
+    """The ``k`` smallest nonzero eigenvalues of A_a^b on a connected graph, by LOBPCG with a
+    smoothed-aggregation AMG preconditioner and the kernel (span of 1/a, thm:stablin) deflated.
+
+    For grids too large for a factorization (the Brockett lattice at h = 1/64 has 4.2e6 nodes):
+    memory is that of the matrix, the AMG hierarchy and k + 4 vectors."""
+    import pyamg
+
+    k = require_count("number of eigenvalues k", k, 1)
+    tol = require_nonnegative_scalar("eigen tolerance tol", tol)
+    L, m = op.pencil()
+    n = op.graph.n
+    if not k + 4 < n:
+        raise ReproInputError(f"k must satisfy 1 <= k < {n - 4} (the number of nodes less 4); got {k}")
+    s = 1.0 / np.sqrt(m)
+    S = (sps.diags(s) @ L @ sps.diags(s)).tocsr()
+    kernel = (np.sqrt(m) / np.linalg.norm(np.sqrt(m)))[:, None]  # S sqrt(m) = 0: psi = a phi, phi = 1/a
+    state = np.random.get_state()  # pyamg draws from the global stream; keep results reproducible
+    np.random.seed(0)
+    try:
+        ml = pyamg.smoothed_aggregation_solver(S + sps.identity(n) * 1e-8 * float(S.diagonal().mean()))
+    finally:
+        np.random.set_state(state)
+    X = np.random.default_rng(0).standard_normal((n, k + 4))
+    vals = spla.lobpcg(S, X, M=ml.aspreconditioner(), Y=kernel, largest=False, tol=tol, maxiter=maxiter)[0]
+    return np.sort(vals)[:k]
