@@ -263,8 +263,9 @@ LADDERS: dict[str, tuple[int, ...]] = {"full": (8, 12, 16, 24, 32), "quick": (4,
 
 
 def eigen_table(quick: bool = False, progress: Callable[[str], None] | None = None) -> list[EigenLevel]:
-    """Every eigenvalue level: the Brockett box for both pairs (Q2 graded, and P2 and Q2 uniform
-    as independent families for a = b = 1), and the Euclidean box (Q2 uniform)."""
+    """Every eigenvalue level: the Brockett box for both pairs (Q2 graded), with Q1 graded, P2
+    graded and Q2 uniform as independent families for a = b = 1, and the Euclidean box (Q2
+    uniform)."""
     from ..spaces import EuclideanBox, get_space
 
     box = get_space("heisenberg")
@@ -275,6 +276,7 @@ def eigen_table(quick: bool = False, progress: Callable[[str], None] | None = No
     for n in ladder:
         plan.append(("heisenberg-uniform", box, Level(n, "hex2", 2.0), "uniform"))
         plan.append(("heisenberg-cosine", box, Level(n, "hex2", 2.0), "cosine"))
+        plan.append(("heisenberg-uniform", box, Level(n, "hex1", 2.0), "uniform"))
     for n in small:
         plan.append(("heisenberg-uniform", box, Level(n, "tet2", 2.0), "uniform"))
         plan.append(("heisenberg-uniform", box, Level(n, "hex2", 1.0), "uniform"))
