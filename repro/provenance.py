@@ -33,7 +33,7 @@ import re
 import subprocess
 import sys
 from importlib import metadata
-from pathlib import Path
+from pathlib import Path, PurePosixPath
 from typing import Any, Callable
 
 from . import __version__
@@ -194,7 +194,10 @@ def collect(*, seeds: Any = None, config: Any = None, command: str | list[str] |
 
 
 def sidecar(path: str | Path) -> Path:
+    """The sidecar of ``path`` (``<file>.provenance.json`` beside it); a path naming no file is a one-line error."""
     path = Path(path)
+    if not path.name:
+        raise ReproInputError(f"{str(path)!r} names no file (an empty path, '.' or a root); give a data file")
     return path.with_name(path.name + SIDE)
 
 
@@ -225,8 +228,10 @@ def input_entry(path: str | Path, relative_to: str | Path, record: dict[str, Any
         rel = Path(path).resolve().relative_to(Path(relative_to).resolve())
     except ValueError:
         rel = Path(os.path.relpath(Path(path).resolve(), Path(relative_to).resolve()))
-    return {"path": rel.as_posix(), "sha256": digest, "mode": rec.get("mode"),
-            "config_key": rec.get("config_key")}
+    entry = {"path": rel.as_posix(), "sha256": digest, "mode": rec.get("mode"), "config_key": rec.get("config_key")}
+    if rec.get("inputs_base", ".") != ".":  # sealed here, so that a changed base is seen (repro.verify)
+        entry["inputs_base"] = rec["inputs_base"]
+    return entry
 
 
 def inputs_of(paths, folder: str | Path) -> list[dict[str, Any]]:
@@ -274,15 +279,17 @@ def verify(path: str | Path) -> dict[str, Any]:
     """The record of ``path`` after checking the file's size and SHA-256 against it.
 
     Raises :class:`IntegrityError` (one line naming the file) if the file is missing, has no
-    record, or differs from the record (a truncated, edited or half-written file).
+    record, has a record that does not fit the schema (:func:`record_problem`), or differs from the
+    record (a truncated, edited or half-written file).
     """
     path = Path(path)
     if not path.is_file():
         raise IntegrityError(f"{path} does not exist")
     rec = read(path)
-    want = rec.get("file")
-    if not isinstance(want, dict) or "sha256" not in want:
-        raise IntegrityError(f"{path}: its provenance record has no content hash (made by an older version)")
+    wrong = record_problem(rec)
+    if wrong is not None:
+        raise IntegrityError(f"{path}: its provenance record is malformed: {wrong}")
+    want = rec["file"]
     size = path.stat().st_size
     if size != want.get("size"):
         raise IntegrityError(f"{path}: {size} bytes, its provenance record says {want.get('size')} "
@@ -292,6 +299,117 @@ def verify(path: str | Path) -> dict[str, Any]:
         raise IntegrityError(f"{path}: its SHA-256 {digest[:12]}... differs from its provenance record's "
                              f"{want['sha256'][:12]}... (edited or half-written)")
     return rec
+
+
+# --- the schema of a record ------------------------------------------------------------------------
+
+_HEX64 = re.compile(r"[0-9a-f]{64}")
+BASES = (".", "external")
+
+
+def _is_str(v: Any) -> bool:
+    return isinstance(v, str)
+
+
+def _is_opt_str(v: Any) -> bool:
+    return v is None or isinstance(v, str)
+
+
+def is_sha256(v: Any) -> bool:
+    """Whether ``v`` is a SHA-256 as this package writes it (64 lowercase hex digits)."""
+    return isinstance(v, str) and _HEX64.fullmatch(v) is not None
+
+
+def is_size(v: Any) -> bool:
+    """Whether ``v`` is a size in bytes (an int >= 0, not a bool)."""
+    return isinstance(v, int) and not isinstance(v, bool) and v >= 0
+
+
+def is_file_name(v: Any) -> bool:
+    """Whether ``v`` is the name of a file (no folder part)."""
+    return isinstance(v, str) and v not in ("", ".", "..") and "/" not in v and "\x00" not in v
+
+
+def is_relative_path(v: Any) -> bool:
+    """Whether ``v`` is a non-empty relative path (a string without NUL)."""
+    return isinstance(v, str) and v != "" and "\x00" not in v and not PurePosixPath(v).is_absolute()
+
+
+def _is_base(v: Any) -> bool:
+    return v in BASES
+
+
+#: field: (check, what it must be, required); the fields of a record that are not listed are free
+FILE_FIELDS: dict[str, tuple[Callable[[Any], bool], str, bool]] = {
+    "name": (is_file_name, "a file name", True),
+    "sha256": (is_sha256, "a SHA-256 (64 lowercase hex digits)", True),
+    "size": (is_size, "a size in bytes (an integer >= 0)", True),
+}
+INPUT_FIELDS: dict[str, tuple[Callable[[Any], bool], str, bool]] = {
+    "path": (is_relative_path, "a relative path (a non-empty string)", True),
+    "sha256": (is_sha256, "a SHA-256 (64 lowercase hex digits)", True),
+    "mode": (_is_opt_str, "a string or null", False),
+    "config_key": (_is_opt_str, "a string or null", False),
+    "inputs_base": (_is_base, f"one of {BASES}", False),
+}
+RECORD_FIELDS: dict[str, tuple[Callable[[Any], bool], str, bool]] = {
+    "inputs_base": (_is_base, f"one of {BASES}", False),
+    "mode": (_is_opt_str, "a string or null", False),
+    "config_key": (_is_opt_str, "a string or null", False),
+    "revision": (_is_opt_str, "a string or null", False),
+    "dirty": (lambda v: v is None or isinstance(v, bool), "true, false or null", False),
+    "versions": (lambda v: isinstance(v, dict) and all(isinstance(x, str) for x in v.values()),
+                 "an object of version strings", False),
+    "created": (_is_str, "a string", False),
+    "platform": (_is_str, "a string", False),
+    "command": (_is_opt_str, "a string or null", False),
+}
+
+
+def _show(value: Any) -> str:
+    text = repr(value)
+    return text if len(text) <= 40 else text[:37] + "..."
+
+
+def fields_problem(obj: dict[str, Any], schema: dict[str, tuple[Callable[[Any], bool], str, bool]],
+                   where: str) -> str | None:
+    """The first field of ``obj`` that ``schema`` (field: (check, what it must be, required)) refuses, as one line."""
+    for name, (ok, what, required) in schema.items():
+        if name not in obj:
+            if required:
+                return f"{where}{name} is missing (it must be {what})"
+            continue
+        if not ok(obj[name]):
+            return f"{where}{name} must be {what}, not {_show(obj[name])}"
+    return None
+
+
+def record_problem(rec: Any) -> str | None:
+    """What is wrong with the shape of a provenance record (one line), or None if it fits the schema.
+
+    The schema: ``file`` an object with ``name``, ``sha256`` and ``size``; ``inputs`` a list of
+    objects with a relative ``path`` and a ``sha256`` (and optionally ``mode``, ``config_key``,
+    ``inputs_base``); and the types of the other fields of :func:`collect` (:data:`RECORD_FIELDS`).
+    """
+    if not isinstance(rec, dict):
+        return f"the record must be a JSON object, not {type(rec).__name__}"
+    if "file" not in rec:
+        return "file is missing (it must be an object with name, sha256 and size)"
+    if not isinstance(rec["file"], dict):
+        return f"file must be an object with name, sha256 and size, not {_show(rec['file'])}"
+    wrong = fields_problem(rec["file"], FILE_FIELDS, "file.") or fields_problem(rec, RECORD_FIELDS, "")
+    if wrong is not None:
+        return wrong
+    entries = rec.get("inputs", [])
+    if not isinstance(entries, list):
+        return f"inputs must be a list of objects with path and sha256, not {_show(entries)}"
+    for i, e in enumerate(entries):
+        if not isinstance(e, dict):
+            return f"inputs[{i}] must be an object with path and sha256, not {_show(e)}"
+        wrong = fields_problem(e, INPUT_FIELDS, f"inputs[{i}].")
+        if wrong is not None:
+            return wrong
+    return None
 
 
 def write_csv(path: str | Path, frame, *, seeds: Any = None, config: Any = None, command: Any = None,

@@ -22,7 +22,7 @@ import pytest
 
 from repro import provenance
 from repro.errors import ReproInputError
-from repro.io import TMP_SUFFIX, clean_temporaries, write_atomic
+from repro.io import LOCKED_SUFFIX, TMP_SUFFIX, clean_temporaries, write_atomic
 from repro.section5 import Mode
 from repro.section5.reproduce import read_manifest, refresh_from_results, refresh_reference_data, reproduce
 from repro.verify import verify_paths
@@ -70,10 +70,8 @@ def test_a_failing_write_leaves_the_old_file_intact_and_no_temporary(tmp_path):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["t.csv"]
 
 
-def test_a_kill_during_a_table_write_leaves_the_old_pair_and_a_temporary_that_is_cleaned(tmp_path):
-    table = tmp_path / "t.csv"
-    provenance.write_csv(table, pd.DataFrame({"x": [1.0, 2.0]}))
-    before = table.read_bytes()
+def _writer(table: Path) -> subprocess.Popen:
+    """A child process in the middle of writing ``table`` (its temporary half written), until killed."""
     script = f"""
 import sys, time
 from pathlib import Path
@@ -87,15 +85,79 @@ def slow(p):
 provenance.write_file(Path({str(table)!r}), slow, provenance.collect())
 """
     proc = subprocess.Popen([sys.executable, "-c", script], stdout=subprocess.PIPE, text=True, cwd=REPO)
-    assert proc.stdout.readline().strip() == "writing"  # killed in the middle of the write
-    proc.send_signal(signal.SIGKILL)
-    proc.wait(timeout=30)
-    temps = list(tmp_path.glob(f".*{TMP_SUFFIX}"))
-    assert len(temps) == 1 and temps[0].stat().st_size > 0
+    assert proc.stdout.readline().strip() == "writing"
+    return proc
+
+
+def test_a_live_writers_temporary_is_kept_and_a_killed_ones_is_cleaned_at_once(tmp_path):
+    table = tmp_path / "t.csv"
+    provenance.write_csv(table, pd.DataFrame({"x": [1.0, 2.0]}))
+    before = table.read_bytes()
+    proc = _writer(table)
+    try:
+        temps = list(tmp_path.glob(f".*{LOCKED_SUFFIX}"))
+        assert len(temps) == 1 and temps[0].stat().st_size > 0
+        os.utime(temps[0], (time.time() - 3600, time.time() - 3600))  # old, but its writer is alive
+        assert clean_temporaries(tmp_path) == [] and temps[0].exists()
+        assert verify_paths([tmp_path]).ok  # a temporary is nobody's output
+    finally:
+        proc.send_signal(signal.SIGKILL)  # killed in the middle of the write
+        proc.wait(timeout=30)
+    os.utime(temps[0])  # young: a killed writer's temporary goes at once all the same
     assert table.read_bytes() == before and provenance.verify(table)  # the old pair, consistent
-    assert clean_temporaries(tmp_path) == []  # a write younger than a minute may be another run's
-    os.utime(temps[0], (time.time() - 120, time.time() - 120))
     assert clean_temporaries(tmp_path) == temps and not temps[0].exists()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["t.csv", "t.csv.provenance.json"]
+
+
+def test_an_unmarked_temporary_is_cleaned_only_when_old(tmp_path):
+    """One written by a version that did not lock: its writer may be alive, so only age tells."""
+    old, young = tmp_path / f".a.csv.0a1b2c3d{TMP_SUFFIX}", tmp_path / f".b.csv.4e5f6a7b{TMP_SUFFIX}"
+    old.write_text("x")
+    young.write_text("x")
+    os.utime(old, (time.time() - 120, time.time() - 120))
+    assert clean_temporaries(tmp_path) == [old] and young.exists()
+
+
+def test_a_writer_makes_a_new_temporary_if_a_cleaner_removed_its_first(tmp_path, monkeypatch):
+    """The cleaner may take the lock between the temporary's creation and the writer's lock."""
+    import repro.io as rio
+
+    made: list[str] = []
+    real = rio.tempfile.mkstemp
+
+    def mkstemp(**kw):
+        fd, name = real(**kw)
+        made.append(name)
+        if len(made) == 1:
+            assert clean_temporaries(tmp_path) == [Path(name)]  # not locked yet: taken as an orphan
+        return fd, name
+
+    monkeypatch.setattr(rio.tempfile, "mkstemp", mkstemp)
+    write_atomic(tmp_path / "t.txt", lambda p: p.write_text("done\n"))
+    assert len(made) == 2 and (tmp_path / "t.txt").read_text() == "done\n"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["t.txt"]
+
+
+def test_a_sweep_leaves_no_temporary_even_one_orphaned_during_it(tmp_path, monkeypatch):
+    """Cleaned at the end as at the start: an orphan left during the run (a worker killed while
+    writing) is gone when the run ends."""
+    from repro.sweep.cache import TaskCache
+    from repro.sweep.config import load
+    from repro.sweep.runner import RunOptions, run_sweep
+
+    cfg = tmp_path / "c.toml"
+    cfg.write_text('[sweep]\nname = "c"\ntask = "test-counted"\nmodule = "sweep_helpers"\n[grid]\nx = [0, 1]\n')
+    store = TaskCache.store
+
+    def store_and_orphan(self, spec, result, prov):
+        out = store(self, spec, result, prov)
+        (self.folder / f".{spec.key}.json.killed00{LOCKED_SUFFIX}").write_text("{")  # unlocked, as a killed writer's
+        return out
+
+    monkeypatch.setattr(TaskCache, "store", store_and_orphan)
+    res = run_sweep(load(cfg), RunOptions(out=tmp_path / "out", serial=True, progress=False))
+    assert res.computed == 2 and res.removed_temporaries == 2
+    assert not list((tmp_path / "out").rglob(f"*{TMP_SUFFIX}")) and verify_paths([tmp_path / "out"]).ok
 
 
 def test_a_kill_between_the_file_and_its_sidecar_is_detected(tmp_path, monkeypatch):
@@ -251,6 +313,7 @@ def test_reproduce_killed_and_resumed_recomputes_only_unfinished_tasks(smoke, tm
     assert {n: (tasks / n).stat().st_mtime_ns for n in finished} == finished  # not rewritten
     assert outputs(out) == outputs(smoke)  # bit for bit the uninterrupted in-process run's
     assert verify_paths([out]).ok
+    assert not list(out.rglob(f"*{TMP_SUFFIX}"))  # the killed run's temporaries too, however young
 
 
 # --- code fingerprints (what decides that a cached run is stale) ----------------------------------------

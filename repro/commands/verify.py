@@ -1,7 +1,10 @@
 """Verify outputs against their provenance: content hashes, inputs (transitively), modes.
 
 PATH is a file or a folder (default: the source checkout's data/); a results folder of
-`repro reproduce` or `repro sweep` is checked whole.  One line per problem; exit 1 if any.
+`repro reproduce` or `repro sweep` is checked whole, a reproduction against its manifest.  One
+line per problem (a malformed record, a file its record does not describe, a broken input chain,
+a file the manifest lists that is missing or one it does not list, a folder with nothing to
+verify); exit 1 if any.
 """
 
 from __future__ import annotations

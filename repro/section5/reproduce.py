@@ -231,6 +231,7 @@ def reproduce(out: str | Path, mode: Mode | None = None, *, refresh_data: bool =
     manifest.update(log)
     if refresh_data:
         manifest["data"] = refresh_reference_data(out, manifest, Path(data_dir))
+    clean_temporaries(out)  # at the end as at the start: a successful run leaves no temporary
     return manifest
 
 

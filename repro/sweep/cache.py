@@ -45,8 +45,9 @@ class TaskCache:
     def clean_temporaries(self, older_than: float = STALE_SECONDS) -> list[Path]:
         """Remove temporary files left by a run that was killed while writing, anywhere in the root.
 
-        A write lives for milliseconds; only temporaries older than ``older_than`` seconds are
-        removed, so a sweep running at the same time into the same folder is not disturbed.
+        A temporary whose writer is dead (its lock free) is removed at once; one without the lock mark
+        only when older than ``older_than`` seconds (:func:`repro.io.clean_temporaries`), so a sweep
+        running at the same time into the same folder is not disturbed.
         """
         return clean_temporaries(self.root, older_than)
 

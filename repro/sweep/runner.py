@@ -44,7 +44,7 @@ import numpy as np
 
 from .. import __version__
 from ..errors import ReproInputError, require_count, require_reachable_scheduler, require_scheduler_address
-from ..io import write_text_atomic
+from ..io import clean_temporaries, write_text_atomic
 from .cache import TaskCache
 from .config import SweepConfig
 from .keys import TaskSpec
@@ -432,6 +432,7 @@ def run_tasks(specs: list[TaskSpec], options: RunOptions, modules: tuple[str, ..
             backend = _run_dask(pending, handle, options, modules)
     finally:
         bar.close()
+    removed += cache.clean_temporaries()  # and what a write killed during the run left (a lost worker's)
     if failures:
         raise ReproInputError(f"{len(failures)} of {len(pending)} task(s) failed (tracebacks in {options.out / 'errors'}; "
                               f"the {len(pending) - len(failures)} others are cached; rerun to retry); first: {failures[0]}")
@@ -475,5 +476,6 @@ def run_sweep(config: SweepConfig, options: RunOptions | None = None, command: s
         provenance.write_parquet(path, frame, record=record, inputs=inputs)
     else:
         provenance.write_csv(path, frame, float_format=None, record=record, inputs=inputs)
+    clean_temporaries(options.out)  # at the end as at the start: a successful run leaves no temporary
     return SweepResult(path, frame, run.computed, run.cached, run.damaged, run.removed_temporaries,
                        time.perf_counter() - t0, run.backend)
