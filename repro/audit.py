@@ -28,6 +28,21 @@ def _box_space_status(name: str) -> dict:
     return {h.name: f"{h.status}: {h.evidence}" for h in sp.hypotheses()}
 
 
+def _box_asmp1() -> dict:
+    """asmp1 on the Brockett boxes: the space's statuses and the edge modes' Rayleigh quotients
+    (bounded on disjoint supports: no compact embedding, so no eps-delta domain)."""
+    from .spaces import HeisenbergBox, get_space
+    from .spaces.edge_modes import edge_modes
+
+    out: dict = {"statuses": _box_space_status("heisenberg")}
+    for name, box in (("[0,100]^3", HeisenbergBox(hi=(100.0, 100.0, 100.0))), ("[0,1]^2 x [0,1/4]", get_space("heisenberg"))):
+        e = edge_modes(box)
+        out[f"edge modes on {name}: R_k"] = list(e.rayleigh)
+        out[f"edge modes on {name}: disjoint supports inside the box"] = e.supports_disjoint and e.inside_box
+        out[f"edge modes on {name}: bounded (max R_k / min R_k)"] = max(e.rayleigh) / min(e.rayleigh)
+    return out
+
+
 def _brockett_bracket() -> dict:
     from .spaces import HeisenbergBox
 
@@ -103,9 +118,12 @@ def _reachability() -> dict:
 
 AUDIT: tuple[AuditEntry, ...] = (
     AuditEntry("brockett", "thm:stablin", "asmp1 (one of: eps-delta domain in R^n; compact M; C^1 boundary with span V = TM)",
-               "not checkable", lambda: _box_space_status("heisenberg"),
-               "(2) and (3) fail; (1) asks the box to be eps-delta for the Carnot-Caratheodory metric, which is not "
-               "established here; the grid checks run on the box and report it"),
+               "violated", _box_asmp1,
+               "(2) and (3) fail, and so does (1): the edge modes (computed in the evidence, on [0,100]^3 and on "
+               "[0,1]^2 x [0,1/4]) show that WH^1 is not compactly embedded in L^2, which every eps-delta domain "
+               "would give (errata E-spectrum-not-discrete); exponential stability still holds with a positive "
+               "spectral gap, which the finite-element reference measures; the grid checks run on the box and "
+               "report it"),
     AuditEntry("brockett", "thm:stablin", "bracket generating fields, X_i skew-adjoint", "holds", _brockett_bracket),
     AuditEntry("brockett", "thm:stablin", "a, b bounded above and below (f >= c > 0)", "holds",
                lambda: _brockett_target_bounds(0.001),

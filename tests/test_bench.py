@@ -105,7 +105,7 @@ def _fake_run(method: str, err: float, wall: float, drift: float, sign: float) -
 
 def test_peer_records_keep_mass_drift_and_sign(monkeypatch):
     ref = _fake_run("ref", 0.0, 1.0, 0.0, 0.0)
-    monkeypatch.setattr(peers, "saved_reference", lambda: {"x3": ref.x3, "bins": ref.bins.tolist(),
+    monkeypatch.setattr(peers, "saved_reference", lambda: {"method": "fem", "x3": ref.x3, "bins": ref.bins.tolist(),
                                                            "order_x3": 1.0, "order_bins": 1.0})
     monkeypatch.setattr(peers, "LATTICE_QUICK", (1e-1, 1e-3))
     calls: list[tuple] = []

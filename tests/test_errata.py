@@ -84,3 +84,35 @@ def test_the_literal_kernel_sum_keeps_about_half_the_agents_moving():
     own = ev["own term (Brockett, N_p = 1000)"]
     assert f"{own['eps = 5.0']['ratio to y^d in the balls']:.2f} y^d at eps = 5" in e.finding
     assert f"about {own['eps = 0.1']['ratio to y^d in the balls']:.1e}".replace("e+0", "e") in e.finding
+
+
+@pytest.mark.parametrize("hi", [(1.0, 1.0, 0.25), (100.0, 100.0, 100.0)])
+def test_edge_modes_keep_bounded_rayleigh_quotients_on_the_brockett_boxes(hi):
+    """E-spectrum-not-discrete: on [0,1]^2 x [0,1/4] and the paper's [0,100]^3 the edge modes have
+    X1 u = 0, disjoint supports inside the box and Rayleigh quotients that do not grow as their
+    supports shrink 4x per step (so no compact embedding); with the coordinate fields of a Euclidean box
+    (the control: Rellich's compact embedding) the same family's quotients grow 16x per step."""
+    from repro.spaces import EuclideanBox, HeisenbergBox
+    from repro.spaces.edge_modes import edge_modes
+
+    e = edge_modes(HeisenbergBox(hi=hi))
+    assert e.supports_disjoint and e.inside_box and e.x1_derivative_max == 0.0
+    assert max(e.rayleigh) / min(e.rayleigh) < 1 + 1e-9 and np.isfinite(e.bound)
+    c = edge_modes(EuclideanBox(hi=hi), count=4)
+    assert all(b / a > 15 for a, b in zip(c.rayleigh, c.rayleigh[1:]))
+
+
+def test_the_spectrum_erratum_and_the_asmp1_audit_compute_their_evidence():
+    """The Ritz values above lambda_1 fall under every refinement, lambda_1 (the gap) is positive, and the
+    audit of asmp1 on the Brockett example says 'violated' from the edge modes of both boxes."""
+    from repro.audit import entries
+
+    ev = load_errata()["E-spectrum-not-discrete"].evidence()
+    assert ev["every lambda_k (k >= 2) decreases under every refinement"] is True
+    assert ev["gap positive (limit - 3 x uncertainty > 0)"] is True
+    assert ev["edge modes on [0,100]^3"]["max_k R_k"] > 0
+    (entry,) = [e for e in entries("brockett") if e.hypothesis.startswith("asmp1")]
+    assert entry.status == "violated"
+    out = entry.evidence()
+    assert out["statuses"]["asmp1(1)"].startswith("violated")
+    assert out["edge modes on [0,100]^3: bounded (max R_k / min R_k)"] < 1 + 1e-9

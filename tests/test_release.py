@@ -30,7 +30,8 @@ REPO = Path(__file__).resolve().parent.parent
 SDIST_FOLDERS = ("tests", "data", "book", "examples")
 #: files the sdist must hold, whatever git says
 SDIST_FILES = ("LICENSE", "CITATION.cff", "CHANGELOG.md", "README.md", "pyproject.toml", "MANIFEST.in", ".ci/run",
-               ".ci/installed-package-test", "tests/test_release.py", "data/section5_numbers_quick.csv",
+               ".ci/installed-package-test", "requirements/reference.lock", "tests/test_release.py",
+               "data/section5_numbers_quick.csv",
                "data/section5_numbers_quick.csv.provenance.json", "book/_config.yml", "book/_toc.yml",
                "book/_ext/offline_mathjax.py", "examples/sweeps/brockett-k-eps.toml", "repro/plotting/matplotlibrc")
 #: what builds, runs and tests leave in those folders: never in the sdist

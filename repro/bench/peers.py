@@ -32,9 +32,10 @@ Configurations, each the method's best documented one for this problem:
   on this stiff problem; an adaptive explicit step is the fastest route it documents.  Its numba
   compilation (once per grid) is recorded, not timed.
 
-FiPy and py-pde are optional (extra ``peers``); without them the record says so.  In quick mode
-the reference is the one saved by a full run (``peers_reference.json``, checked by each full run)
-and only the coarse resolutions run.
+FiPy and py-pde are optional (extra ``peers``); without them the record says so.  Every run is
+measured against the independent finite-element reference (``peers_reference.json``, written by
+``repro reference`` from Q2 hexahedra and Crank-Nicolson, :mod:`repro.bench.reference`); in quick
+mode only the coarse resolutions run.
 """
 
 from __future__ import annotations
@@ -49,7 +50,7 @@ import numpy as np
 from . import BenchRecord, benchmark
 from . import workprecision as wp
 
-#: lattice spacings: the first three give the reference
+#: lattice spacings (the first three also give the lattice's own extrapolation, reported beside the reference)
 LATTICE = (1 / 4, 1 / 8, 1 / 16, 1 / 12)
 LATTICE_QUICK = (1 / 4, 1 / 8)
 #: FiPy (n, implicit steps to t = 0.5)
@@ -70,24 +71,34 @@ def _available(module: str) -> bool:
 
 
 def saved_reference() -> dict[str, Any] | None:
-    """The reference a full run saved: x3, bins and how they were made; None if there is none."""
+    """The finite-element reference (``repro reference`` writes it): x3, bins and how they were made;
+    None if there is none."""
     try:
         return json.loads(REFERENCE_FILE.read_text())
     except (OSError, ValueError):
         return None
 
 
-def _reference(levels: list[wp.Run]) -> tuple[wp.Reference, dict[str, Any]]:
-    """The reference of this run's three levels, checked against (and replacing) the saved one."""
-    ref = wp.Reference.from_levels(levels[:3])
+def fem_reference() -> tuple[wp.Reference | None, dict[str, Any]]:
+    """The reference every run is measured against: the independent finite-element solution
+    (:mod:`repro.bench.reference`, Q2 hexahedra and Crank-Nicolson, extrapolated), never this
+    package's own lattice.  (None, why) when it is missing or was made otherwise."""
     saved = saved_reference()
-    check = {"saved_x3": None if saved is None else saved["x3"],
-             "saved_l1_distance": None if saved is None else float(np.abs(np.asarray(saved["bins"]) - ref.bins).sum())}
-    try:
-        REFERENCE_FILE.write_text(json.dumps({**ref.to_json(), "bins": ref.bins.tolist()}, indent=1))
-    except OSError as exc:  # an installed, read-only package: the check above still stands
-        check["saved"] = f"not written ({exc})"
-    return ref, check
+    if saved is None or saved.get("method") != "fem":
+        return None, {"reference": "missing: run `repro reference` (the finite-element reference)"}
+    ref = wp.Reference(float(saved["x3"]), np.asarray(saved["bins"], dtype=np.float64), saved.get("order_x3"),
+                       saved.get("order_bins"), [])
+    return ref, {"reference": "finite elements (repro reference)", "x3_uncertainty": saved.get("x3_uncertainty"),
+                 "x3_relative_uncertainty": saved.get("x3_relative_uncertainty"),
+                 "bins_l1_change_last_refinement": saved.get("bins_l1_change_last_refinement"),
+                 "meshes": saved.get("meshes"), "summary_sha256": saved.get("summary_sha256")}
+
+
+def lattice_extrapolation(levels: list[wp.Run]) -> dict[str, Any]:
+    """The lattice's own Richardson limit of its three first levels, reported beside the FEM
+    reference (no longer the reference: a method is not measured against itself)."""
+    own = wp.Reference.from_levels(levels[:3])
+    return {"x3": own.x3, "order_x3": own.order_x3, "order_bins": own.order_bins}
 
 
 def _runs(make: Callable[..., wp.Run], configs, repeat: int) -> list[wp.Run]:
@@ -148,16 +159,13 @@ def _why(table: dict[str, Any], name: str) -> str:
 def peer_benchmarks(quick: bool = False) -> list[BenchRecord]:
     repeat = 1 if quick else 3
     load_before = [round(x, 2) for x in os.getloadavg()]
+    ref, check = fem_reference()
+    if ref is None:
+        return [BenchRecord("peers: repro lattice", float("nan"), "s", None, None, "", GOAL,
+                            {"peers": f"not run: the reference is {check['reference']}"})]
     ours = _runs(wp.lattice, LATTICE_QUICK if quick else LATTICE, repeat)
-    if quick:
-        saved = saved_reference()
-        if saved is None:
-            return [BenchRecord("peers: repro lattice", ours[-1].wall, "s", None, None, "", GOAL,
-                                {"peers": "not run: no saved reference (run repro bench peers once)"})]
-        ref = wp.Reference(saved["x3"], np.asarray(saved["bins"]), saved["order_x3"], saved["order_bins"], [])
-        check: dict[str, Any] = {"reference": "saved by a full run"}
-    else:
-        ref, check = _reference(ours)
+    if not quick:
+        check["lattice_own_extrapolation"] = lattice_extrapolation(ours)
     peers: dict[str, list[wp.Run]] = {}
     missing = []
     if _available("fipy"):

@@ -122,7 +122,7 @@ def pencil(space, level: Level, a: Callable | None = None, b: Callable | None = 
     from skfem import BilinearForm, asm
 
     bas = basis(space.lo, space.hi, level)
-    x = bas.global_coordinates().value
+    x = np.asarray(bas.global_coordinates())
 
     @BilinearForm
     def mass(u, v, w):
@@ -312,9 +312,9 @@ class PeerLevel:
 
 def _element_integrals(bas, u: np.ndarray, weight: Callable[[np.ndarray], np.ndarray] | None = None) -> np.ndarray:
     """int_E weight * u_h over every element E (quadrature exact for the Q2 polynomials here)."""
-    vals = bas.interpolate(u).value  # (elements, points)
+    vals = np.asarray(bas.interpolate(u))  # (elements, points)
     if weight is not None:
-        vals = vals * _at(weight, bas.global_coordinates().value)
+        vals = vals * _at(weight, np.asarray(bas.global_coordinates()))
     return np.sum(vals * bas.dx, axis=1)
 
 
@@ -344,7 +344,7 @@ def peer_run(n: int, steps: int, cg_above: int = 160_000) -> PeerLevel:
     def load(v, w):
         return _at(wp.indicator, w.x) * v
 
-    K = asm(stiffness_form(), bas, D=tensor(space, bas.global_coordinates().value)).tocsr()
+    K = asm(stiffness_form(), bas, D=tensor(space, np.asarray(bas.global_coordinates()))).tocsr()
     M = asm(mass, bas).tocsr()
     # L^2 projection of the indicator (its jumps lie on element faces: the quadrature is exact),
     # normalized to mass 1
@@ -440,7 +440,7 @@ def summary(eigen: Sequence[EigenLevel], peer: Sequence[PeerLevel]) -> dict[str,
             fam["exact"] = [float(v) for v in exact]
             fam["finest_relative_error"] = [float(abs(v - x) / x) for v, x in zip(rows[-1].eigenvalues, exact)]
         fams[name] = fam
-    out: dict[str, Any] = {"eigenvalues": fams}
+    out: dict[str, Any] = {"eigenvalues": fams, "lambda_1": consensus(fams)}
     if peer:
         per_mesh = time_extrapolated(peer)
         ns = [m["n"] for m in per_mesh]
@@ -454,6 +454,39 @@ def summary(eigen: Sequence[EigenLevel], peer: Sequence[PeerLevel]) -> dict[str,
                        "x3_extrapolation": _extrapolation_json(x3),
                        "bins": [float(v) for v in finest["bins"]],
                        "bins_l1_change_last_refinement": bins_change}
+    return out
+
+
+#: the main family of each pair (Q2 on graded meshes, the finest ladder)
+MAIN = {"uniform": "heisenberg-uniform/hex2/gamma=2", "cosine": "heisenberg-cosine/hex2/gamma=2"}
+#: a family joins the cross-family spread when its fitted order is within this factor of the main one's
+ORDER_MATCH = 0.7
+
+
+def consensus(fams: dict[str, Any]) -> dict[str, Any]:
+    """lambda_1 of each pair: the main family's limit, with an uncertainty that also covers every
+    independent family of the same pair that has reached the same convergence regime (fitted order
+    at least ORDER_MATCH times the main one's: a family still converging at a lower order, such as
+    Q1 here, is pre-asymptotic and reported, not used).  The Ritz value of the finest mesh of any
+    family is a rigorous upper bound."""
+    out = {}
+    for pair, main in MAIN.items():
+        if main not in fams or fams[main]["lambda_1"]["limit"] is None:
+            continue
+        m = fams[main]["lambda_1"]
+        others = {name: f["lambda_1"] for name, f in fams.items()
+                  if name.startswith(f"heisenberg-{pair}/") and name != main and f["lambda_1"]["limit"] is not None}
+        used = {n: e for n, e in others.items() if e["order"] is not None and m["order"] is not None
+                and e["order"] >= ORDER_MATCH * m["order"]}
+        spread = max((abs(e["limit"] - m["limit"]) for e in used.values()), default=0.0)
+        u = max(m["uncertainty"], spread)
+        upper = min(min(f["lambda_1"]["values"]) for name, f in fams.items() if name.startswith(f"heisenberg-{pair}/"))
+        out[pair] = {"limit": m["limit"], "uncertainty": u, "relative_uncertainty": u / m["limit"],
+                     "own_uncertainty": m["uncertainty"], "cross_family_spread": spread,
+                     "families_used": {n: {"limit": e["limit"], "order": e["order"]} for n, e in used.items()},
+                     "families_not_used": {n: {"limit": e["limit"], "order": e["order"]}
+                                           for n, e in others.items() if n not in used},
+                     "upper_bound": upper}
     return out
 
 
@@ -486,7 +519,6 @@ def write_reference(data_dir, quick: bool = False, progress: Callable[[str], Non
     """Compute every reference and write the tables and the summary into ``data_dir``, each with
     its sidecar (the summary names the two tables as its inputs); with ``peers_file``, also the
     record the peer benchmark reads.  Returns the summary."""
-    import json
     from pathlib import Path
 
     import pandas as pd
@@ -501,13 +533,47 @@ def write_reference(data_dir, quick: bool = False, progress: Callable[[str], Non
     eigen = eigen_table(quick, progress)
     peer = peer_table(quick, progress)
     rec = provenance.collect(config=config, mode=mode)
-    paths = {
-        "eigen": provenance.write_csv(data_dir / FILES["eigen"], pd.DataFrame([e.row() for e in eigen]),
-                                      float_format=None, record=rec),
-        "peer": provenance.write_csv(data_dir / FILES["peer"],
-                                     pd.DataFrame([{**p.row(), **{f"bin_{i}": b for i, b in enumerate(p.bins)}}
-                                                   for p in peer]), float_format=None, record=rec),
-    }
+    provenance.write_csv(data_dir / FILES["eigen"], pd.DataFrame([e.row() for e in eigen]), float_format=None,
+                         record=rec)
+    provenance.write_csv(data_dir / FILES["peer"],
+                         pd.DataFrame([{**p.row(), **{f"bin_{i}": b for i, b in enumerate(p.bins)}} for p in peer]),
+                         float_format=None, record=rec)
+    return write_summary(data_dir, peers_file)
+
+
+def read_tables(data_dir) -> tuple[list[EigenLevel], list[PeerLevel]]:
+    """The levels of the two tables in ``data_dir``, each verified against its sidecar."""
+    from pathlib import Path
+
+    from .. import provenance
+
+    data_dir = Path(data_dir)
+    et = provenance.read_csv(data_dir / FILES["eigen"])
+    pt = provenance.read_csv(data_dir / FILES["peer"])
+    lam = sorted((c for c in et.columns if c.startswith("lambda_")), key=lambda c: int(c.split("_")[1]))
+    eigen = [EigenLevel(r["problem"], r["element"], float(r["grading"]), int(r["n"]), int(r["dofs"]),
+                        [float(r[c]) for c in lam], float(r["zero"]), int(r["fill"]), float(r["seconds"]))
+             for _, r in et.iterrows()]
+    bins = sorted((c for c in pt.columns if c.startswith("bin_")), key=lambda c: int(c.split("_")[1]))
+    peer = [PeerLevel(int(r["n"]), int(r["steps"]), int(r["dofs"]), float(r["x3"]), float(r["mass_drift"]),
+                      [float(r[c]) for c in bins], float(r["seconds"])) for _, r in pt.iterrows()]
+    return eigen, peer
+
+
+def write_summary(data_dir, peers_file=None) -> dict[str, Any]:
+    """The summary of the two verified tables in ``data_dir`` (its sidecar names them as inputs), and
+    with ``peers_file`` the record the peer benchmark reads; ``repro reference --from-tables``
+    reruns only this step."""
+    import json
+    from pathlib import Path
+
+    from .. import provenance
+
+    data_dir = Path(data_dir)
+    eigen, peer = read_tables(data_dir)
+    paths = {k: data_dir / FILES[k] for k in ("eigen", "peer")}
+    rec = provenance.collect(config={"summary of": [FILES["eigen"], FILES["peer"]]},
+                             mode=provenance.read(paths["eigen"]).get("mode"))
     summ = summary(eigen, peer)
     text = json.dumps(summ, indent=1, sort_keys=True) + "\n"
     spath = data_dir / FILES["summary"]

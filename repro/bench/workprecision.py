@@ -12,8 +12,9 @@ t = 1/2.  Every run is reduced to the same two figures:
   (n a multiple of 8) tile the cubes exactly; a lattice cell is assigned to the cube holding its
   node (cell heights h^2 in x3, so that assignment errs by O(h^2)).
 
-The reference is Richardson-extrapolated from three lattice levels (:func:`richardson`, the order
-estimated from the three).  All arithmetic is float64.
+The reference is the independent finite-element solution of :mod:`repro.bench.reference` (Q2
+hexahedra, Crank-Nicolson, extrapolated; ``repro reference``); :func:`richardson` still gives the
+lattice's own limit, reported beside it.  All arithmetic is float64.
 """
 
 from __future__ import annotations
@@ -229,7 +230,8 @@ def richardson(hs: Sequence[float], qs: Sequence[np.ndarray | float]) -> tuple[n
 
 @dataclass
 class Reference:
-    """The converged figures, from three lattice levels by Richardson extrapolation."""
+    """The converged figures: the finite-element reference, or (``from_levels``) a method's own
+    Richardson limit of three levels."""
 
     x3: float
     bins: np.ndarray

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import json
+
 import numpy as np
 import scipy.sparse.linalg as spla
 import sympy as sp
@@ -162,3 +164,61 @@ def stablin_constants() -> dict:
     lam = low_spectrum(op, k=2).values[1]
     lam11 = low_spectrum(assemble(g), k=2).values[1]
     return {"lambda_1(A_a^b)": lam, "min a min b lambda_1(A_1^1)": float(op.a.min() * op.b.min() * lam11)}
+
+
+def reference_file(name: str):
+    """A file of the finite-element reference in data/ (``repro reference``), verified on reading."""
+    from .._checkout import require_checkout
+
+    return require_checkout(f"the finite-element reference (data/{name}, made by repro reference)") / "data" / name
+
+
+@erratum("E-spectrum-not-discrete", location="Lemma opprop1hol (2), l.262-275; proof of thm:stablin, l.318",
+         title="On the Brockett box the spectrum of A_a^b is not purely discrete",
+         claim="Under Assumption asmp1, A_a^b has a purely discrete spectrum (opprop1hol part 2), because WH^1_a is "
+               "compactly embedded in L^2_a; the proof of thm:stablin uses the same compactness ('the semigroup is "
+               "compact') for the box of Section V.",
+         finding="On a box with the Brockett fields, the embedding WH^1 -> L^2 is not compact and the Neumann "
+                 "spectrum is not purely discrete. Along the edge {x1 = 0, x3 = 0} the X1-segments through the box "
+                 "shrink to zero length, and the functions phi(x2) psi((x3 + x1 x2) / delta_k) with delta_k -> 0 "
+                 "have disjoint supports, X1 u = 0, and Rayleigh quotients that do not grow with k (computed here by "
+                 "quadrature on [0,1]^2 x [0,1/4] and on the paper's [0,100]^3); by min-max every eigenvalue count "
+                 "stays below their maximum, so the spectrum accumulates in a bounded interval. The conforming FEM "
+                 "Ritz values lambda_2 .. lambda_6 keep falling under refinement, as an accumulating spectrum "
+                 "makes them. So the box is not an epsilon-delta domain for the Carnot-Caratheodory metric (on those "
+                 "the embedding is compact), asmp1 fails for the Section V example, and thm:stablin's compactness "
+                 "argument does not apply. What survives: -A_a^b is self-adjoint and nonnegative, so exponential "
+                 "stability (eq. expcn11hol with M_0 = 1) holds if and only if 0 is isolated in the spectrum, i.e. the "
+                 "spectral gap lambda_1 is positive; the FEM measures it (its extrapolated lambda_1 with its "
+                 "uncertainty, below), and the edge modes' quotients lie far above it, so the gap is not closed by "
+                 "them. The opprop1hol checks remain statements about the graph operator.")
+def spectrum_not_discrete() -> dict:
+    from .. import provenance
+    from ..spaces import HeisenbergBox, get_space
+    from ..spaces.edge_modes import edge_modes
+
+    small = edge_modes(get_space("heisenberg"))
+    paper = edge_modes(HeisenbergBox(hi=(100.0, 100.0, 100.0)))
+    table = provenance.read_csv(reference_file("reference_eigenvalues.csv"))
+    fam = table[(table["problem"] == "heisenberg-uniform") & (table["element"] == "hex2")
+                & (table["grading"] == 2.0)].sort_values("n")
+    summ = json.loads(provenance_checked_text(reference_file("reference_summary.json")))
+    lam1 = summ["eigenvalues"]["heisenberg-uniform/hex2/gamma=2"]["lambda_1"]
+    falling = {f"lambda_{k}": [float(v) for v in fam[f"lambda_{k}"]] for k in range(2, 7)}
+    return {"edge modes on [0,1]^2 x [0,1/4]": small.to_dict(), "edge modes on [0,100]^3": paper.to_dict(),
+            "FEM meshes N (Q2, graded)": [int(n) for n in fam["n"]],
+            "FEM Ritz values lambda_2..lambda_6 by mesh": falling,
+            "every lambda_k (k >= 2) decreases under every refinement": bool(all(
+                np.all(np.diff(v) < 0) for v in falling.values())),
+            "lambda_1 (gap): extrapolated limit": lam1["limit"], "lambda_1 uncertainty": lam1["uncertainty"],
+            "lambda_1: Ritz value of the finest mesh (an upper bound)": lam1["finest"],
+            "gap positive (limit - 3 x uncertainty > 0)": bool(lam1["limit"] - 3 * lam1["uncertainty"] > 0),
+            "edge-mode bound over the gap": small.bound / lam1["limit"]}
+
+
+def provenance_checked_text(path) -> str:
+    """The text of a data file after verifying it against its sidecar."""
+    from .. import provenance
+
+    provenance.verify(path)
+    return path.read_text()

@@ -14,7 +14,7 @@ from functools import cached_property
 import numpy as np
 import sympy as sp
 
-from ..errors import ReproInputError, as_float_array, require_count
+from ..errors import ReproInputError, as_float_array, require_count, require_points
 from ..lie import divergence
 from .base import HypothesisStatus, Space
 
@@ -90,13 +90,26 @@ class CoordinateBox(Space):
     def sample_uniform(self, rng: np.random.Generator, n: int) -> np.ndarray:
         return np.asarray(self.lo) + rng.random((n, self.ambient_dim)) * self.lengths
 
+    def _points(self, x, name: str = "points", *, keep_integers: bool = False) -> np.ndarray:
+        """``x`` as rows (n, ambient_dim) of finite real coordinates, or one line saying why not."""
+        return require_points(f"{name} of the {self.name} box", x, self.ambient_dim, keep_integers=keep_integers)
+
+    def _controls(self, c, n: int) -> np.ndarray:
+        """Flow controls as rows (n, m) or one row (1, m) for all points, finite and real."""
+        c = require_points("controls c", c, self.m, keep_integers=True)
+        if c.shape[0] not in (1, n):
+            raise ReproInputError(f"controls c must have shape ({n}, {self.m}) or (1, {self.m}) for {n} point(s); "
+                                  f"got {c.shape}")
+        return c
+
     def contains(self, x: np.ndarray) -> np.ndarray:
-        x = np.atleast_2d(x)
+        x = self._points(x)
         return np.all((x >= np.asarray(self.lo)) & (x <= np.asarray(self.hi)), axis=1)
 
     def conormal(self, x: np.ndarray, normal: np.ndarray) -> np.ndarray:
         """D n with D = sum_i X_i X_i^T: the direction of zero-flux (conormal) reflection."""
-        F = self.fields(np.atleast_2d(x))  # (m, n, d)
+        normal = as_float_array("normal", normal, (self.ambient_dim,))
+        F = self.fields(x)  # (m, n, d)
         proj = np.einsum("mnd,d->mn", F, normal)
         return np.einsum("mn,mnd->nd", proj, F)
 
@@ -132,12 +145,13 @@ class EuclideanBox(CoordinateBox):
         return lam[:k]
 
     def fields(self, x: np.ndarray) -> np.ndarray:
-        x = np.atleast_2d(x)
+        x = self._points(x)
         eye = np.eye(self.ambient_dim)
         return np.broadcast_to(eye[:, None, :], (self.m, len(x), self.ambient_dim)).copy()
 
     def flow(self, x: np.ndarray, c: np.ndarray) -> np.ndarray:
-        return np.atleast_2d(x) + np.atleast_2d(c)
+        x = self._points(x, keep_integers=True)
+        return x + self._controls(c, len(x))
 
     def hypotheses(self) -> tuple[HypothesisStatus, ...]:
         return (
@@ -170,7 +184,7 @@ class HeisenbergBox(CoordinateBox):
     homogeneous_dimension = 4
 
     def fields(self, x: np.ndarray) -> np.ndarray:
-        x = np.atleast_2d(x)
+        x = self._points(x)
         n = len(x)
         F = np.zeros((2, n, 3))
         F[0, :, 0] = 1.0
@@ -180,10 +194,11 @@ class HeisenbergBox(CoordinateBox):
         return F
 
     def flow(self, x: np.ndarray, c: np.ndarray) -> np.ndarray:
-        """Exact flow of c1 X1 + c2 X2: x3 += x1 c2 - x2 c1 with the old x1, x2."""
-        x = np.atleast_2d(x)
-        c = np.atleast_2d(c)
-        out = x.copy()
+        """Exact flow of c1 X1 + c2 X2: x3 += x1 c2 - x2 c1 with the old x1, x2 (integer points and
+        controls give exact integer points)."""
+        x = self._points(x, keep_integers=True)
+        c = self._controls(c, len(x))
+        out = x.astype(np.result_type(x, c), copy=True)
         out[:, 0] += c[:, 0]
         out[:, 1] += c[:, 1]
         out[:, 2] += x[:, 0] * c[:, 1] - x[:, 1] * c[:, 0]
@@ -200,7 +215,7 @@ class HeisenbergBox(CoordinateBox):
 
     def hypotheses(self) -> tuple[HypothesisStatus, ...]:
         return (
-            HypothesisStatus("asmp1(1)", "not checkable", "whether a box is epsilon-delta for the Carnot-Caratheodory metric is not established here (characteristic points on the x3-faces)"),
+            HypothesisStatus("asmp1(1)", "violated", "a box is not epsilon-delta for the Carnot-Caratheodory metric: along the edges {x1 = 0, x3 = 0} and {x2 = 0, x3 = L3} the X1- (X2-) segments shrink to zero length, and trial functions with disjoint supports there keep bounded Rayleigh quotients (repro.spaces.edge_modes), so WH^1 is not compactly embedded in L^2, as it is on every epsilon-delta domain"),
             HypothesisStatus("asmp1(2)", "violated", "a box has a boundary"),
             HypothesisStatus("asmp1(3)", "violated", "span{X1, X2} has rank 2 < 3 = dim M at every point"),
             HypothesisStatus("asmp2(1)", "violated", "-A is the sub-Laplacian X1^2 + X2^2, not the Laplacian"),
