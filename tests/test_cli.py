@@ -28,6 +28,9 @@ def test_check_json_fields(in_process):
             assert key in r
         assert set(r["negative_control"]) >= {"name", "caught"}
         assert r["passed"] and r["negative_control"]["caught"]
+    # the one-line summary on stderr names the count, so stdout stays one JSON document
+    last = out.stderr.strip().splitlines()[-1]
+    assert last == f"{len(records)} checks, {len(records)} passed with their control caught, 0 not"
 
 
 def test_check_table_and_list(in_process):

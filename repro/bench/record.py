@@ -62,9 +62,14 @@ def machine(load_before: list[float] | None = None) -> dict[str, Any]:
 
 
 def save(path: str | Path, records: list[dict[str, Any]], load_before: list[float] | None = None) -> Path:
-    """Write ``records`` (JSON dicts) with the machine facts to ``path``."""
+    """Write ``records`` (JSON dicts) with the machine facts to ``path``, atomically and with its
+    provenance sidecar (the revision, the versions, the lock), so a saved run can be verified."""
+    from .. import provenance
+
     path = Path(path)
-    path.write_text(json.dumps({"format": FORMAT, "machine": machine(load_before), "records": records}, indent=1))
+    text = json.dumps({"format": FORMAT, "machine": machine(load_before), "records": records}, indent=1)
+    provenance.write_file(path, lambda p: p.write_text(text), provenance.collect(config={"benchmarks": sorted(
+        {str(r.get("bench")) for r in records})}, mode="bench"))
     return path
 
 

@@ -72,8 +72,13 @@ def main(args: argparse.Namespace) -> int:
         from repro.io import write_json_atomic
 
         write_json_atomic(out, data)
+    bad = [r for r in records if not (r.passed and r.negative_control["caught"])]
     if args.json:
         print(json.dumps(data, indent=1))
+        # the one-line summary goes to stderr, so that stdout stays one JSON document
+        print(f"{len(records)} checks, {len(records) - len(bad)} passed with their control caught, {len(bad)} not"
+              + (": " + ", ".join(f"{r.label}/{r.part}@{r.space}" for r in bad[:10])
+                 + (f" and {len(bad) - 10} more" if len(bad) > 10 else "") if bad else ""), file=sys.stderr)
     else:
         head = f"{'label':34s} {'space':11s} {'measured':>10s} {'bound':>18s} {'margin':>10s}  pass  control caught"
         print(head)
@@ -86,6 +91,5 @@ def main(args: argparse.Namespace) -> int:
                 print(f"    error: {r.error}")
             if r.negative_control.get("error"):
                 print(f"    control error: {r.negative_control['error']}")
-        bad = sum(not (r.passed and r.negative_control["caught"]) for r in records)
-        print(f"\n{len(records)} checks, {len(records) - bad} passed with their control caught, {bad} not.")
+        print(f"\n{len(records)} checks, {len(records) - len(bad)} passed with their control caught, {len(bad)} not.")
     return 0 if all(r.passed and r.negative_control["caught"] for r in records) else 1

@@ -96,6 +96,21 @@ def shifted_inverse(S: sps.spmatrix, sigma: float) -> spla.LinearOperator:
     return spla.LinearOperator((n, n), matvec=lu.solve, dtype=np.float64)
 
 
+def amg_preconditioner(S: sps.csr_matrix) -> spla.LinearOperator:
+    """A smoothed-aggregation AMG V-cycle (pyamg) for the PSD S, made definite by a shift of 1e-8 of
+    its mean diagonal; pyamg draws from numpy's global stream, which is seeded and then restored, so
+    results are reproducible and the caller's stream is untouched."""
+    import pyamg
+
+    state = np.random.get_state()
+    np.random.seed(0)
+    try:
+        ml = pyamg.smoothed_aggregation_solver(S + sps.identity(S.shape[0]) * 1e-8 * float(S.diagonal().mean()))
+    finally:
+        np.random.set_state(state)
+    return ml.aspreconditioner()
+
+
 def low_spectrum(op: GeneratorA, k: int = 8, method: str = "auto", tol: float = 1e-10) -> Spectrum:
     """The ``k`` smallest eigenpairs of A_a^b (k < number of nodes)."""
     require_choice("eigen method", method, ("auto", "dense", "shift-invert", "lobpcg"))
@@ -132,18 +147,10 @@ def low_spectrum(op: GeneratorA, k: int = 8, method: str = "auto", tol: float = 
             ),
         )
     else:
-        import pyamg
-
-        state = np.random.get_state()  # pyamg draws from the global stream; keep results reproducible
-        np.random.seed(0)
-        try:
-            ml = pyamg.smoothed_aggregation_solver(S + sps.identity(n) * 1e-8 * float(S.diagonal().mean()))
-        finally:
-            np.random.set_state(state)
         rng = np.random.default_rng(0)
         X = rng.standard_normal((n, k + 4))
         X[:, 0] = np.sqrt(m) / np.linalg.norm(np.sqrt(m))
-        vals, vecs = spla.lobpcg(S, X, M=ml.aspreconditioner(), largest=False, tol=tol, maxiter=2000)
+        vals, vecs = spla.lobpcg(S, X, M=amg_preconditioner(S), largest=False, tol=tol, maxiter=2000)
         vals, vecs = vals[:k], vecs[:, :k]
     order = np.argsort(vals)[:k]
     vals, vecs = vals[order], vecs[:, order]
@@ -158,8 +165,6 @@ def spectral_gap(op: GeneratorA, k: int = 1, tol: float = 1e-8, maxiter: int = 5
 
     For grids too large for a factorization (the Brockett lattice at h = 1/64 has 4.2e6 nodes):
     memory is that of the matrix, the AMG hierarchy and k + 4 vectors."""
-    import pyamg
-
     k = require_count("number of eigenvalues k", k, 1)
     tol = require_nonnegative_scalar("eigen tolerance tol", tol)
     L, m = op.pencil()
@@ -169,12 +174,6 @@ def spectral_gap(op: GeneratorA, k: int = 1, tol: float = 1e-8, maxiter: int = 5
     s = 1.0 / np.sqrt(m)
     S = (sps.diags(s) @ L @ sps.diags(s)).tocsr()
     kernel = (np.sqrt(m) / np.linalg.norm(np.sqrt(m)))[:, None]  # S sqrt(m) = 0: psi = a phi, phi = 1/a
-    state = np.random.get_state()  # pyamg draws from the global stream; keep results reproducible
-    np.random.seed(0)
-    try:
-        ml = pyamg.smoothed_aggregation_solver(S + sps.identity(n) * 1e-8 * float(S.diagonal().mean()))
-    finally:
-        np.random.set_state(state)
     X = np.random.default_rng(0).standard_normal((n, k + 4))
-    vals = spla.lobpcg(S, X, M=ml.aspreconditioner(), Y=kernel, largest=False, tol=tol, maxiter=maxiter)[0]
+    vals = spla.lobpcg(S, X, M=amg_preconditioner(S), Y=kernel, largest=False, tol=tol, maxiter=maxiter)[0]
     return np.sort(vals)[:k]
