@@ -9,8 +9,7 @@ by (example, seed) through SeedSequence, so a result depends on nothing else.
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
-from functools import cached_property, lru_cache
+from functools import lru_cache
 
 import numpy as np
 
@@ -18,7 +17,7 @@ from ..errors import require_choice
 from ..particles.ensemble import SphereCells, cell_masses, l1_distance, regular_cells, sampling_floor
 from ..particles.rng import Streams
 from ..spaces import HeisenbergBox
-from ..targets import UnionTarget, brockett_balls, sphere_caps
+from ..targets import SphereCapsTarget, UnionTarget, brockett_balls
 from .config import ExampleConfig
 from .results import ExampleResult
 
@@ -38,30 +37,6 @@ def _initial(space, cfg: ExampleConfig, streams: Streams) -> np.ndarray:
     require_choice("initial law", cfg.initial, ("uniform",))
     rng = np.random.default_rng(np.random.SeedSequence(streams.seed, spawn_key=streams.words + (0,)))
     return space.sample_uniform(rng, cfg.n_agents)
-
-
-@dataclass(frozen=True)
-class SphereCapsTarget:
-    """The S^2 target (six 30-degree caps, 'x_i^2 >= 0.75 for some i') for the sphere's measure."""
-
-    normalized: bool = True
-
-    @cached_property
-    def caps(self) -> UnionTarget:
-        """The caps (built once per target: the hybrid stepper evaluates y^d at every step)."""
-        return sphere_caps()
-
-    @property
-    def scale(self) -> float:
-        """4 pi for the normalized area (|S^2| = 1), 1 for the area."""
-        return 4 * np.pi if self.normalized else 1.0
-
-    def compiled_form(self) -> tuple[UnionTarget, float]:
-        """(caps, scale): y^d = scale * caps, the form the hybrid kernels evaluate."""
-        return self.caps, self.scale
-
-    def __call__(self, x: np.ndarray) -> np.ndarray:
-        return self.caps(x) * self.scale
 
 
 def brockett_target(cfg: ExampleConfig) -> UnionTarget:

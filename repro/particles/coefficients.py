@@ -17,10 +17,17 @@ Targets (``CompiledTarget``) are arrays a numba kernel can evaluate:
   that one evaluation tests at most a few balls;
 * :class:`CosineTarget`: f = (1 + alpha prod_k cos(pi n_k (x_k - lo_k) / L_k)) / |Omega|, smooth
   and bounded below, with its exact gradient;
+* your own density on the boxes: a :class:`repro.targets.GridTarget` (node values, read as their
+  multilinear interpolant: ``repro.targets.grid_interpolate3``, inlined here, with its gradient),
+  or a :class:`repro.targets.FunctionTarget`, whose grid form (f sampled once on a regular grid)
+  the kernels evaluate: no Python call per step;
 * on S^2 a UnionTarget of caps with a floor (piecewise constant), or the smooth
   :class:`ZonalTarget` f = (1 + alpha x . e) / |S^2|; on SO(3) the diagonal target
   :class:`So3DiagonalTarget` f = c (A_11^2 + A_22^2 + A_33^2 + floor) (the Section V target
   with a floor that keeps it bounded below).
+
+Every target type is defined in :mod:`repro.targets` (the smooth ones are imported here too,
+where they were first defined).
 """
 
 from __future__ import annotations
@@ -31,62 +38,24 @@ from math import pi
 import numba as nb
 import numpy as np
 
-from ..errors import ReproInputError, as_float_array, require_choice, require_positive_scalar
+from ..errors import ReproInputError, require_choice, require_positive_scalar
 from ..feedback import LAWS
-from ..targets import UnionTarget
+from ..targets import (
+    GRID_HEADER,
+    CosineTarget,
+    FunctionTarget,
+    GridTarget,
+    So3DiagonalTarget,
+    UnionTarget,
+    ZonalTarget,
+    accepted_targets,
+    grid_gradient3,
+    grid_interpolate3,
+)
 
-KIND_CONSTANT, KIND_BALLS, KIND_COSINE, KIND_CAPS, KIND_SO3DIAG, KIND_ZONAL = 0, 1, 2, 3, 4, 5
+KIND_CONSTANT, KIND_BALLS, KIND_COSINE, KIND_CAPS, KIND_SO3DIAG, KIND_ZONAL, KIND_GRID = 0, 1, 2, 3, 4, 5, 6
 LAW_CODES = {"diffusion": 0, "ito": 1, "drift": 2}
 assert set(LAW_CODES) == set(LAWS)
-
-
-@dataclass(frozen=True)
-class CosineTarget:
-    """f(x) = (1 + alpha prod_k cos(pi n_k (x_k - lo_k) / L_k)) / |Omega| on the box [lo, hi].
-
-    A smooth density bounded below by (1 - |alpha|) / |Omega|; it integrates to 1 on the box when
-    some n_k >= 1 (each cosine factor with n_k >= 1 integrates to 0).
-    """
-
-    lo: tuple[float, ...]
-    hi: tuple[float, ...]
-    alpha: float = 0.5
-    modes: tuple[int, ...] = (1, 0, 0)
-
-    def __post_init__(self) -> None:
-        lo = as_float_array("target box lower corner", self.lo)
-        hi = as_float_array("target box upper corner", self.hi)
-        if lo.shape != hi.shape or lo.ndim != 1 or np.any(hi <= lo):
-            raise ReproInputError(f"target box needs hi > lo of equal length; got lo={self.lo}, hi={self.hi}")
-        if len(self.modes) != lo.size or any(int(n) != n or n < 0 for n in self.modes) or not any(self.modes):
-            raise ReproInputError(f"modes must be {lo.size} integers >= 0, not all zero; got {self.modes}")
-        if not abs(float(self.alpha)) < 1.0:
-            raise ReproInputError(f"alpha must satisfy |alpha| < 1 (f bounded below); got {self.alpha}")
-        object.__setattr__(self, "lo", tuple(float(v) for v in lo))
-        object.__setattr__(self, "hi", tuple(float(v) for v in hi))
-        object.__setattr__(self, "modes", tuple(int(n) for n in self.modes))
-
-    @property
-    def volume(self) -> float:
-        return float(np.prod(np.asarray(self.hi) - np.asarray(self.lo)))
-
-    def _phases(self, x: np.ndarray) -> np.ndarray:
-        L = np.asarray(self.hi) - np.asarray(self.lo)
-        return pi * np.asarray(self.modes) * (np.atleast_2d(x) - np.asarray(self.lo)) / L
-
-    def __call__(self, x: np.ndarray) -> np.ndarray:
-        return (1.0 + self.alpha * np.prod(np.cos(self._phases(x)), axis=1)) / self.volume
-
-    def gradient(self, x: np.ndarray) -> np.ndarray:
-        th = self._phases(x)
-        L = np.asarray(self.hi) - np.asarray(self.lo)
-        k = pi * np.asarray(self.modes) / L
-        cos, sin = np.cos(th), np.sin(th)
-        out = np.empty_like(th)
-        for j in range(th.shape[1]):
-            others = np.prod(np.delete(cos, j, axis=1), axis=1)
-            out[:, j] = -self.alpha * k[j] * sin[:, j] * others
-        return out / self.volume
 
 
 @dataclass(frozen=True, eq=False)
@@ -107,7 +76,12 @@ class CompiledTarget:
 
     @property
     def smooth(self) -> bool:
-        return self.kind in (KIND_CONSTANT, KIND_COSINE, KIND_SO3DIAG, KIND_ZONAL)
+        return self.kind in (KIND_CONSTANT, KIND_COSINE, KIND_SO3DIAG, KIND_ZONAL, KIND_GRID)
+
+    @property
+    def has_gradient(self) -> bool:
+        """Whether the kernels have grad f (the laws "ito" and "drift" need it)."""
+        return not self.piecewise_constant and self.meta.get("gradient", True)
 
     def density(self, x: np.ndarray) -> np.ndarray:
         """f at points (numpy), the same function the kernels evaluate (normalized when the source is)."""
@@ -115,51 +89,6 @@ class CompiledTarget:
         if self.kind == KIND_CONSTANT:
             return np.ones(len(x))
         return np.asarray(self.source(x), dtype=np.float64)
-
-
-@dataclass(frozen=True)
-class So3DiagonalTarget:
-    """f(A) = (A_11^2 + A_22^2 + A_33^2 + floor) / (1 + floor) for normalized Haar measure on SO(3).
-
-    E[A_ii^2] = 1/3 under Haar measure, so f integrates to 1; floor = 0 is the paper's target,
-    which vanishes at the rotations by 120 degrees about (+-1, +-1, +-1)/sqrt 3.
-    """
-
-    floor: float = 0.1
-
-    def __post_init__(self) -> None:
-        if not float(self.floor) >= 0:
-            raise ReproInputError(f"the floor must be >= 0; got {self.floor}")
-
-    def __call__(self, x: np.ndarray) -> np.ndarray:
-        A = np.atleast_2d(np.asarray(x, dtype=np.float64)).reshape(-1, 9)
-        return (A[:, 0] ** 2 + A[:, 4] ** 2 + A[:, 8] ** 2 + self.floor) / (1.0 + self.floor)
-
-
-@dataclass(frozen=True)
-class ZonalTarget:
-    """f(x) = (1 + alpha x . e) / volume on S^2, e a unit axis: smooth, bounded below by
-    (1 - |alpha|) / volume, of integral 1 for the area of total ``volume`` (x . e has mean 0)."""
-
-    alpha: float = 0.5
-    axis: tuple[float, float, float] = (0.0, 0.0, 1.0)
-    volume: float = 1.0
-
-    def __post_init__(self) -> None:
-        if not abs(float(self.alpha)) < 1.0:
-            raise ReproInputError(f"alpha must satisfy |alpha| < 1 (f bounded below); got {self.alpha}")
-        e = as_float_array("zonal axis", self.axis, shape=(3,))
-        if abs(np.linalg.norm(e) - 1.0) > 1e-12:
-            raise ReproInputError(f"the zonal axis must be a unit vector; |e| = {np.linalg.norm(e):.6g}")
-        object.__setattr__(self, "axis", tuple(float(v) for v in e))
-        object.__setattr__(self, "volume", require_positive_scalar("total area", self.volume))
-
-    def __call__(self, x: np.ndarray) -> np.ndarray:
-        return (1.0 + self.alpha * np.atleast_2d(x) @ np.asarray(self.axis)) / self.volume
-
-    def gradient(self, x: np.ndarray) -> np.ndarray:
-        """The gradient of the linear extension to R^3 (its tangential part is the gradient on S^2)."""
-        return np.broadcast_to(self.alpha * np.asarray(self.axis) / self.volume, np.atleast_2d(x).shape).copy()
 
 
 def uniform(dim: int = 3) -> CompiledTarget:
@@ -187,16 +116,25 @@ def _ball_table(centers: np.ndarray, radius: float, lo: np.ndarray, hi: np.ndarr
 
 
 def compile_target(target, lo=None, hi=None, bounded_below: bool = True) -> CompiledTarget:
-    """The compiled form of ``target``: None (f = 1), a UnionTarget of balls or caps, or a smooth target.
+    """The compiled form of ``target``: None (f = 1), a UnionTarget of balls or caps, a smooth target,
+    or your own density (a GridTarget, or a FunctionTarget through its grid); see
+    :data:`repro.targets.TARGET_TYPES`.
 
-    ``lo``/``hi`` (the box) size the cell table of a ball target.  ``bounded_below`` (the SDE's
-    v = D / y^d needs it) refuses a union target with floor 0; the hybrid diffusion, which only
-    evaluates y^d, passes False.
+    ``lo``/``hi`` (the box) size the cell table of a ball target and must be the box of a grid
+    target.  ``bounded_below`` (the SDE's v = D / y^d needs it) refuses a target that vanishes
+    somewhere (a union target with floor 0, a grid with a zero node); the hybrid diffusion, which
+    only evaluates y^d, passes False.
     """
     if target is None or (isinstance(target, str) and target == "uniform"):
         return uniform(3 if lo is None else len(lo))
     if isinstance(target, CompiledTarget):
         return target
+    if isinstance(target, FunctionTarget):
+        meta = {"gradient": target.grad is not None, "resolution": target.resolution,
+                "interpolation_error": target.interpolation_error}
+        return _compile_grid(target.grid, lo, hi, bounded_below, "function", meta)
+    if isinstance(target, GridTarget):
+        return _compile_grid(target, lo, hi, bounded_below, "grid", {"gradient": True, "shape": target.shape})
     if isinstance(target, CosineTarget):
         d = len(target.lo)
         if d != 3:
@@ -241,7 +179,21 @@ def compile_target(target, lo=None, hi=None, bounded_below: bool = True) -> Comp
         params = np.array([target.c, target.floor, R, *lo_a, *h, *n.astype(float)])
         return CompiledTarget(KIND_BALLS, params, C, lut, target, "balls",
                               {"radius": R, "floor": target.floor, "c": target.c, "balls": len(C)})
-    raise ReproInputError(f"unknown target type {type(target).__name__}; use None, a UnionTarget of balls or a CosineTarget")
+    raise ReproInputError(f"unknown target type {type(target).__name__}; use one of: {accepted_targets()}")
+
+
+def _compile_grid(grid: GridTarget, lo, hi, bounded_below: bool, name: str, meta: dict) -> CompiledTarget:
+    """A grid target's compiled form (its parameter array, copied writable for the kernels)."""
+    if grid.dim != 3:
+        raise ReproInputError(f"the particle steppers work on 3-d boxes; the grid target has {grid.dim} coordinates")
+    if lo is not None and hi is not None:
+        grid.require_box(lo, hi, "the space")
+    if bounded_below and not grid.values.min() > 0.0:
+        at = tuple(float(v) for v in grid.nodes()[int(np.argmin(grid.values))])
+        raise ReproInputError(f"the SDE needs a target bounded below (v = D / y^d); the {name} target is 0 at "
+                              f"x = {at}; add a floor (e.g. f + 0.01 max f)")
+    return CompiledTarget(KIND_GRID, np.array(grid.params), np.zeros((0, 3)), np.zeros((1, 1), np.int32), grid, name,
+                          meta)
 
 
 def sample(target, space, rng: np.random.Generator, n: int) -> np.ndarray:
@@ -276,10 +228,15 @@ def sample(target, space, rng: np.random.Generator, n: int) -> np.ndarray:
         return pts[rng.permutation(n)]
     f = target if callable(target) else None
     if f is None:
-        raise ReproInputError(f"cannot sample a target of type {type(target).__name__}")
+        raise ReproInputError(f"cannot sample a target of type {type(target).__name__}; use one of: "
+                              f"{accepted_targets()}")
+    if isinstance(target, GridTarget):
+        target.require_box(getattr(space, "lo", ()), getattr(space, "hi", ()), f"the {space.name} space")
     probe = f(space.sample_uniform(rng, 20000))
     bound = 1.25 * float(probe.max())
-    if isinstance(target, CosineTarget):
+    if isinstance(target, GridTarget):
+        bound = target.max_value  # a multilinear interpolant takes its maximum at a node
+    elif isinstance(target, CosineTarget):
         bound = (1.0 + abs(target.alpha)) / target.volume
     elif isinstance(target, So3DiagonalTarget):
         bound = (3.0 + target.floor) / (1.0 + target.floor)
@@ -288,7 +245,11 @@ def sample(target, space, rng: np.random.Generator, n: int) -> np.ndarray:
     out, need = [], n
     while need > 0:
         cand = space.sample_uniform(rng, max(2 * need, 256))
-        keep = rng.random(len(cand)) * bound < f(cand)
+        fc = f(cand)
+        if fc.max() > bound:  # the probe missed the maximum: start again under a bound above it
+            bound, out, need = 1.25 * float(fc.max()), [], n
+            continue
+        keep = rng.random(len(cand)) * bound < fc
         out.append(cand[keep][:need])
         need -= len(out[-1])
     return np.concatenate(out)
@@ -299,6 +260,9 @@ def law_code(law: str, target: CompiledTarget) -> int:
     if law != "diffusion" and target.piecewise_constant and target.kind != KIND_CONSTANT:
         raise ReproInputError(f"the {law!r} law needs X_i a, which a piecewise-constant target does not have; "
                               "use law='diffusion' (b = a: u = 0, v = D / y^d)")
+    if law != "diffusion" and not target.has_gradient and target.kind != KIND_CONSTANT:
+        raise ReproInputError(f"the {law!r} law needs X_i a; give the FunctionTarget its gradient, "
+                              "FunctionTarget(f, space, grad=...), or use law='diffusion'")
     return LAW_CODES[law]
 
 
@@ -341,13 +305,15 @@ def ball_index(params, centers, lut, x):
 
 @nb.njit(cache=True, inline="always")
 def f3(kind, params, centers, lut, x0, x1, x2):
-    """The target f at a point of a 3-d box (kinds constant, balls, cosine)."""
+    """The target f at a point of a 3-d box (kinds constant, balls, cosine, grid)."""
     if kind == 0:
         return 1.0
     if kind == 1:
         if ball_index3(params, centers, lut, x0, x1, x2) >= 0:
             return params[0] * (1.0 + params[1])
         return params[0] * params[1]
+    if kind == 6:
+        return grid_interpolate3(params, GRID_HEADER, x0, x1, x2)
     p = 1.0
     if params[2] != 0.0:
         p *= np.cos(params[2] * (x0 - params[5]))
@@ -387,6 +353,9 @@ def f_gradient(kind, params, x, out):
     if kind == 5:
         for k in range(3):
             out[k] = params[0] * params[1] * params[2 + k]
+        return
+    if kind == 6:
+        grid_gradient3(params, x[0], x[1], x[2], out)
         return
     if kind != 2:
         return
@@ -436,7 +405,7 @@ def controls_numpy(law: str, D: float, target: CompiledTarget, fields, x: np.nda
     x = np.atleast_2d(x)
     f = target.density(x)
     v = np.array([v_of_f(code, D, fi) for fi in f])
-    if target.kind in (KIND_COSINE, KIND_SO3DIAG, KIND_ZONAL):
+    if target.kind in (KIND_COSINE, KIND_SO3DIAG, KIND_ZONAL, KIND_GRID):
         grad = np.zeros_like(x)
         for i in range(len(x)):
             f_gradient(target.kind, target.params, x[i], grad[i])
@@ -447,5 +416,6 @@ def controls_numpy(law: str, D: float, target: CompiledTarget, fields, x: np.nda
     return u, v
 
 
-__all__ = ["CosineTarget", "So3DiagonalTarget", "ZonalTarget", "CompiledTarget", "compile_target", "uniform", "sample", "law_code", "controls_numpy",
-           "KIND_CONSTANT", "KIND_BALLS", "KIND_COSINE", "KIND_CAPS", "KIND_SO3DIAG", "KIND_ZONAL", "f3", "f_value", "ball_index3"]
+__all__ = ["CosineTarget", "So3DiagonalTarget", "ZonalTarget", "GridTarget", "FunctionTarget", "CompiledTarget",
+           "compile_target", "uniform", "sample", "law_code", "controls_numpy", "KIND_CONSTANT", "KIND_BALLS",
+           "KIND_COSINE", "KIND_CAPS", "KIND_SO3DIAG", "KIND_ZONAL", "KIND_GRID", "f3", "f_value", "ball_index3"]

@@ -16,6 +16,7 @@ from __future__ import annotations
 from contextlib import contextmanager
 from dataclasses import dataclass
 from math import lgamma
+from typing import Any
 
 import numba as nb
 import numpy as np
@@ -240,10 +241,17 @@ def ball_box_volume(center, radius: float, lo, hi) -> float:
     return float(max(np.sum(area * jac * _GL_W[None, :]), 0.0))
 
 
-def cell_masses(cells: GridCells, target) -> np.ndarray:
-    """Exact target mass of every cell: None (uniform), UnionTarget of balls, CosineTarget, or node values."""
-    from ..targets import UnionTarget
-    from .coefficients import CompiledTarget, CosineTarget
+def cell_masses(cells: GridCells, target: Any, order: int = 4) -> np.ndarray:
+    """The target mass of every cell.
+
+    Exact (to rounding) for None (uniform), a UnionTarget of balls (:func:`ball_box_volume`), a
+    CosineTarget (closed form), a GridTarget (:meth:`~repro.targets.GridTarget.box_masses`) and node
+    values (their cells' masses, normalized); any other callable y^d (a FunctionTarget) by the tensor
+    Gauss-Legendre rule with ``order`` nodes per axis in every cell (exact for polynomials of degree
+    <= 2 order - 1 per coordinate), scaled to total 1.
+    """
+    from ..targets import CosineTarget, GridTarget, UnionTarget
+    from .coefficients import CompiledTarget
 
     if isinstance(target, CompiledTarget):
         target = target.source
@@ -272,7 +280,119 @@ def cell_masses(cells: GridCells, target) -> np.ndarray:
             for i in np.flatnonzero(near):
                 inside[i] += ball_box_volume(ctr, target.radius, boxes[i, 0], boxes[i, 1])
         return target.c * (inside + target.floor * w)
-    raise ReproInputError(f"no exact cell masses for a target of type {type(target).__name__}")
+    if isinstance(target, GridTarget):
+        target.require_box(lo, hi, "the cells' box")
+        return target.box_masses(boxes)
+    if callable(target):
+        m = _quadrature_masses(boxes, target, require_count("quadrature order", order))
+        return m / m.sum()
+    raise ReproInputError(f"no cell masses for a target of type {type(target).__name__}; give None, a target of "
+                          "repro.targets or a function of points")
+
+
+def _quadrature_masses(boxes: np.ndarray, density, order: int, chunk: int = 1 << 19) -> np.ndarray:
+    """int over each box (n, 2, 3) of ``density`` by the tensor Gauss-Legendre rule, order^3 nodes per box."""
+    z, wz = np.polynomial.legendre.leggauss(order)
+    u = np.stack([g.ravel() for g in np.meshgrid(*(3 * [(z + 1.0) / 2.0]), indexing="ij")], axis=1)  # (q, 3)
+    wu = np.prod(np.stack([g.ravel() for g in np.meshgrid(*(3 * [wz / 2.0]), indexing="ij")], axis=1), axis=1)
+    out = np.empty(len(boxes))
+    step = max(1, chunk // len(u))
+    for s in range(0, len(boxes), step):
+        b = boxes[s:s + step]
+        size = b[:, 1, :] - b[:, 0, :]
+        pts = b[:, None, 0, :] + u[None, :, :] * size[:, None, :]
+        vals = np.asarray(density(pts.reshape(-1, 3)), dtype=np.float64).reshape(len(b), len(u))
+        out[s:s + step] = (vals @ wu) * np.prod(size, axis=1)
+    return out
+
+
+def cell_average(target: Any, graph: WeightedGraph | GridCells, space: Any = None,
+                 order: int = 4) -> np.ndarray:
+    """The cell averages y_i = (1 / w_i) int_{cell i} y^d of ``target`` on a grid: the node values of y^d
+    for the grid solver, with sum_i w_i y_i = 1 (the mass of eq. (Mainsysan) kept by the grid).
+
+    ``graph`` is a grid (``WeightedGraph``) of ``space``, or its :class:`GridCells`.  On a 3-d box the
+    cells are the grid's column cells (``GridCells``: they have exactly the node volumes) and the masses
+    are :func:`cell_masses` (exact for None, balls, CosineTarget, GridTarget and node values;
+    Gauss-Legendre with ``order``^3 nodes per cell for a FunctionTarget or any other function).  On
+    another space (S^2, SO(3), a box of other dimension), whose grids carry no cell geometry, the rule
+    is the nodal one, y_i proportional to y^d at node i (``UnionTarget.normalize_on``).
+    """
+    if isinstance(graph, GridCells):
+        cells = graph
+    else:
+        if not isinstance(graph, WeightedGraph):
+            raise ReproInputError(f"cell_average needs a grid (WeightedGraph) or its GridCells; got "
+                                  f"{type(graph).__name__}")
+        if space is None:
+            raise ReproInputError("cell_average needs the grid's space (cell_average(target, graph, space)), "
+                                  "or the grid's GridCells")
+        if not (hasattr(space, "lo") and len(space.lo) == 3 and graph.points.shape[1] == 3):
+            pts = graph.points
+            if target is None:
+                y = np.ones(graph.n)
+            elif isinstance(target, np.ndarray):
+                y = as_float_array("target node values", target, (graph.n,))
+            elif callable(target):
+                y = as_float_array("the target at the nodes", target(pts))
+            else:
+                raise ReproInputError(f"no node values for a target of type {type(target).__name__}")
+            mass = float(np.dot(graph.w, y))
+            if not mass > 0.0 or y.min() < 0.0:
+                raise ReproInputError(f"the target has node values of integral {mass:.6g} and minimum {y.min():.6g} "
+                                      "on this grid; a density needs values >= 0 of positive integral")
+            return y / mass
+        cells = GridCells(graph, space.lo, space.hi)
+    return cell_masses(cells, target, order) / cells.volumes
+
+
+@nb.njit(cache=True)
+def _box_overlaps(boxes, vals, e1, e2, n2, off, colz, node, out):
+    """out[c] += vals[i] |box i cap cell c| over every pair: the cells of (e1, e2, off, colz, node) of GridCells."""
+    m1 = e1.shape[0] - 1
+    for i in range(boxes.shape[0]):
+        v = vals[i]
+        if v == 0.0:
+            continue
+        a0, b0 = boxes[i, 0, 0], boxes[i, 1, 0]
+        a1, b1 = boxes[i, 0, 1], boxes[i, 1, 1]
+        a2, b2 = boxes[i, 0, 2], boxes[i, 1, 2]
+        for ci in range(max(np.searchsorted(e1, a0, side="right") - 1, 0), m1):
+            if e1[ci] >= b0:
+                break
+            l0 = min(b0, e1[ci + 1]) - max(a0, e1[ci])
+            if l0 <= 0.0:
+                continue
+            for cj in range(max(np.searchsorted(e2, a1, side="right") - 1, 0), n2):
+                if e2[cj] >= b1:
+                    break
+                l1 = min(b1, e2[cj + 1]) - max(a1, e2[cj])
+                if l1 <= 0.0:
+                    continue
+                col = ci * n2 + cj
+                s = off[col]
+                t = off[col + 1]
+                ez = colz[s + col: t + col + 1]
+                for k in range(max(np.searchsorted(ez, a2, side="right") - 1, 0), t - s):
+                    if ez[k] >= b2:
+                        break
+                    l2 = min(b2, ez[k + 1]) - max(a2, ez[k])
+                    if l2 > 0.0:
+                        out[node[s + k]] += v * l0 * l1 * l2
+
+
+def project_onto_cells(y: np.ndarray, grid: GridCells, cells: GridCells) -> np.ndarray:
+    """The masses on ``cells`` (the particles' L1 cells) of a grid solution y (node values on ``grid``'s
+    cells): the finite-volume reading of y, y_i on cell i of the grid, integrated exactly over each cell
+    (sum_i y_i |grid cell i cap cell c|); their total is sum_i w_i y_i when both tile the same box."""
+    y = as_float_array("grid solution y", y, (grid.n,))
+    if not (np.allclose(grid.lo, cells.lo) and np.allclose(grid.hi, cells.hi)):
+        raise ReproInputError(f"the grid's box {list(grid.lo)} to {list(grid.hi)} is not the cells' box "
+                              f"{list(cells.lo)} to {list(cells.hi)}; project onto cells of the same box")
+    out = np.zeros(cells.n)
+    _box_overlaps(np.ascontiguousarray(_cell_boxes(grid)), y, cells._e1, cells._e2, cells._n2, cells._off,
+                  cells._colz, cells._node, out)
+    return out
 
 
 def _cell_boxes(cells: GridCells) -> np.ndarray:
@@ -374,5 +494,6 @@ def chi2_test(counts: np.ndarray, p: np.ndarray, min_expected: float = 5.0) -> C
     return Chi2(stat, dof, float(sps_stats.chi2.sf(stat, dof)), ng)
 
 
-__all__ = ["GridCells", "SphereCells", "regular_cells", "cell_masses", "ball_box_volume", "l1_distance", "binomial_mad",
+__all__ = ["GridCells", "SphereCells", "regular_cells", "cell_masses", "cell_average", "project_onto_cells",
+           "ball_box_volume", "l1_distance", "binomial_mad",
            "sampling_floor", "Floor", "chi2_test", "Chi2", "progress_bar"]

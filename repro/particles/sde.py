@@ -46,6 +46,7 @@ import numpy as np
 
 from ..errors import ReproInputError, as_float_array, require_choice, require_positive_scalar
 from ..spaces import Space
+from ..targets import FunctionTarget, GridTarget, accepted_targets
 from ..timegrid import time_grid, whole_steps
 from .codes import EUCLIDEAN, HEISENBERG, SO3_RIGHT_INVARIANT, SPHERE, Stepper, stepper
 from .coefficients import (KIND_BALLS, KIND_CONSTANT, compile_target, dv_df, f3, f_gradient, f_value,
@@ -586,10 +587,12 @@ def simulate(space: Space, x0, times, config: SDEConfig, target=None, streams: S
              progress: bool | None = None, fast_paths: bool = True) -> SDERun:
     """Positions of the agents started at ``x0`` (N, d) at each time in ``times`` (multiples of dt).
 
-    ``target`` is None (f = 1, a = b = 1); on the boxes a UnionTarget of balls (Section V) or a
-    CosineTarget; on S^2 a UnionTarget of caps or a ZonalTarget; on SO(3) a So3DiagonalTarget (all
-    with a floor).  ``fast_paths=False`` sends every box agent through the general steps
-    (``step_box``, ``step_exact``) that the scalar fast paths specialize, with the same draws.
+    ``target`` is None (f = 1, a = b = 1); on the boxes a UnionTarget of balls (Section V), a
+    CosineTarget, or your own density: a GridTarget or a FunctionTarget (evaluated in the compiled
+    kernel through its grid, ``repro.targets``); on S^2 a UnionTarget of caps or a ZonalTarget; on
+    SO(3) a So3DiagonalTarget (all with a floor: v = D / y^d needs y^d > 0).  ``fast_paths=False``
+    sends every box agent through the general steps (``step_box``, ``step_exact``) that the scalar
+    fast paths specialize, with the same draws.
     """
     from .ensemble import progress_bar
 
@@ -608,6 +611,9 @@ def simulate(space: Space, x0, times, config: SDEConfig, target=None, streams: S
             raise ReproInputError(f"the box steppers work in 3 dimensions; the box has {lo.size}")
         tgt = compile_target(target, lo, hi)
     else:
+        if isinstance(target, (GridTarget, FunctionTarget)):
+            raise ReproInputError(f"a {type(target).__name__} runs on the box spaces (its grid is over a box); on "
+                                  f"{space.name} use one of: {accepted_targets()}")
         lo = hi = np.zeros(d)
         tgt = compile_target(target, lo, hi)
         if config.boundary != "conormal":

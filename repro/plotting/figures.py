@@ -494,6 +494,38 @@ def l1nonin(results: ExampleResult | Sequence[ExampleResult],
         return fig
 
 
+def solver_comparison(comparison) -> Figure:
+    """The grid solver and the particle SDE on the same cells (``repro.particles.comparison``): the L1
+    distance to y^d of the projected grid solution and of the agents' histogram against the SDE's
+    time t (the grid's time is D^2 t), the particles against the grid, and the sampling floor."""
+    from ..particles.comparison import SolverComparison
+
+    if not isinstance(comparison, SolverComparison):
+        raise ReproInputError(f"solver_comparison draws a SolverComparison (repro.particles.comparison."
+                              f"compare_solvers); got {type(comparison).__name__}")
+    c = comparison
+    t = np.asarray(c.times, dtype=np.float64)
+    with style():
+        fig = new_figure(figsize=(5.0, 3.4))
+        ax = fig.subplots()
+        positive = {name: np.where(v > 0, v, np.nan) for name, v in
+                    (("grid", c.grid_l1), ("particles", c.particle_l1), ("between", c.between_l1))}
+        ax.plot(t, positive["grid"], color=BLUE, linestyle="-.", label="grid solution, projected", zorder=4)
+        ax.plot(t, positive["particles"], color=RED, label=f"agents' histogram (N = {_count(c.n_agents)})", zorder=3)
+        ax.plot(t, positive["between"], color="0.45", linestyle=":", label="agents against the grid", zorder=2)
+        ax.axhline(c.floor, color="0.3", linestyle="--", linewidth=1.0, label="sampling floor, N i.i.d. draws",
+                   zorder=1)
+        ax.set_yscale("log")
+        ax.set_xlim(t[0], t[-1])
+        ax.set_xlabel(f"SDE time $t$ (grid time $D^2 t$, $D = {c.D:g}$)")
+        cells = c.meta.get("cells", len(c.p))
+        ax.set_ylabel(f"$L^1$ distance to $y^d$ ({cells} cells)")
+        ax.set_title(f"grid and particles on the same cells ({c.meta.get('space', 'box')})")
+        ax.legend(loc="upper right", frameon=False)
+        fig.tight_layout()
+        return fig
+
+
 def l1inin(results: ExampleResult | Sequence[ExampleResult]) -> Figure:
     """Fig. L1inin: L1 distance to y^d of the motionless agents (normalized by N) against time,
     with the sampling floor, and the number of moving agents against time (mean and min-max band
