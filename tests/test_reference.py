@@ -120,8 +120,11 @@ def test_reference_data_state_lambda_1_within_half_a_percent():
     path = root / "data" / "reference_summary.json"
     provenance.verify(path)
     summ = json.loads(path.read_text())
-    lam1 = summ["eigenvalues"]["heisenberg-uniform/hex2/gamma=2"]["lambda_1"]
-    assert lam1["relative_uncertainty"] <= 5e-3
+    lam1 = summ["lambda_1"]["uniform"]
+    assert lam1["relative_uncertainty"] <= 5e-3 and summ["lambda_1"]["cosine"]["relative_uncertainty"] <= 5e-3
+    # at least one independent family agrees within the stated uncertainty, and the bound holds
+    assert lam1["families_used"] and lam1["cross_family_spread"] <= lam1["uncertainty"]
+    assert lam1["limit"] <= lam1["upper_bound"]
     # every independent family's finest Ritz value lies above the limit (upper bounds) and within
     # reach of it
     for name, fam in summ["eigenvalues"].items():
@@ -148,7 +151,7 @@ def test_the_lattice_lambda_1_and_the_fem_converge_to_the_same_value(pair):
     if root is None:
         pytest.skip("an installed package has no data/")
     summ = json.loads((root / "data" / "reference_summary.json").read_text())
-    fem = summ["eigenvalues"][f"heisenberg-{pair}/hex2/gamma=2"]["lambda_1"]
+    fem = summ["lambda_1"][pair]
     a, b = ref.pair_functions(BOX, pair)
     lam = []
     for r in LATTICE_LEVELS:

@@ -447,11 +447,19 @@ def summary(eigen: Sequence[EigenLevel], peer: Sequence[PeerLevel]) -> dict[str,
         x3 = extrapolate(ns, [m["x3"] for m in per_mesh]) if len(ns) >= 4 else None
         finest = per_mesh[-1]
         bins_change = float(np.abs(finest["bins"] - per_mesh[-2]["bins"]).sum()) if len(per_mesh) > 1 else None
+        ex = _extrapolation_json(x3)
+        if ex["uncertainty"] is not None:
+            # the time error left after Richardson in dt is not measured: a quarter of the correction
+            # made on the finest mesh is added (the safety margin of the spatial extrapolation)
+            ex["space_uncertainty"] = ex["uncertainty"]
+            ex["time_uncertainty"] = 0.25 * finest["dt_correction"]
+            ex["uncertainty"] = ex["space_uncertainty"] + ex["time_uncertainty"]
+            ex["relative_uncertainty"] = ex["uncertainty"] / abs(ex["limit"])
         out["peer"] = {"meshes": ns, "x3_per_mesh": [m["x3"] for m in per_mesh],
                        "dt_correction": [m["dt_correction"] for m in per_mesh],
                        "mass_drift": max(m["mass_drift"] for m in per_mesh),
                        "x3": x3.value if x3 else finest["x3"],
-                       "x3_extrapolation": _extrapolation_json(x3),
+                       "x3_extrapolation": ex,
                        "bins": [float(v) for v in finest["bins"]],
                        "bins_l1_change_last_refinement": bins_change}
     return out

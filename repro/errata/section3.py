@@ -203,7 +203,7 @@ def spectrum_not_discrete() -> dict:
     fam = table[(table["problem"] == "heisenberg-uniform") & (table["element"] == "hex2")
                 & (table["grading"] == 2.0)].sort_values("n")
     summ = json.loads(provenance_checked_text(reference_file("reference_summary.json")))
-    lam1 = summ["eigenvalues"]["heisenberg-uniform/hex2/gamma=2"]["lambda_1"]
+    lam1 = summ["lambda_1"]["uniform"]
     falling = {f"lambda_{k}": [float(v) for v in fam[f"lambda_{k}"]] for k in range(2, 7)}
     return {"edge modes on [0,1]^2 x [0,1/4]": small.to_dict(), "edge modes on [0,100]^3": paper.to_dict(),
             "FEM meshes N (Q2, graded)": [int(n) for n in fam["n"]],
@@ -211,7 +211,7 @@ def spectrum_not_discrete() -> dict:
             "every lambda_k (k >= 2) decreases under every refinement": bool(all(
                 np.all(np.diff(v) < 0) for v in falling.values())),
             "lambda_1 (gap): extrapolated limit": lam1["limit"], "lambda_1 uncertainty": lam1["uncertainty"],
-            "lambda_1: Ritz value of the finest mesh (an upper bound)": lam1["finest"],
+            "lambda_1: the smallest Ritz value of any family (an upper bound)": lam1["upper_bound"],
             "gap positive (limit - 3 x uncertainty > 0)": bool(lam1["limit"] - 3 * lam1["uncertainty"] > 0),
             "edge-mode bound over the gap": small.bound / lam1["limit"]}
 
