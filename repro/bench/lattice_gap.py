@@ -13,10 +13,12 @@ LEVELS = (8, 12, 16, 24, 32)
 
 
 def lattice_gaps(levels: Sequence[int] = LEVELS, pairs: Sequence[str] = ("uniform", "cosine"), tol: float = 1e-6,
-                 progress: Callable[[str], None] | None = None) -> list[dict[str, Any]]:
+                 progress: Callable[[str], None] | None = None, finest: int | None = None,
+                 finest_pairs: Sequence[str] = ("uniform",)) -> list[dict[str, Any]]:
     """lambda_1 of A_a^b on ``heisenberg_lattice(box, 1/r)`` (default x3-faces, edge mean) for each
     level and (a, b) pair of the reference, by LOBPCG with AMG and the constants deflated
-    (:func:`repro.grid.spectrum.spectral_gap`)."""
+    (:func:`repro.grid.spectrum.spectral_gap`); ``finest`` adds one more level for ``finest_pairs``
+    (1/64: 4.2e6 nodes, 7 GB and most of an hour per pair)."""
     from ..grid.builders import heisenberg_lattice
     from ..grid.operator import assemble
     from ..grid.spectrum import spectral_gap
@@ -27,7 +29,7 @@ def lattice_gaps(levels: Sequence[int] = LEVELS, pairs: Sequence[str] = ("unifor
     rows = []
     for pair in pairs:
         a, b = pair_functions(box, pair)
-        for r in levels:
+        for r in [*levels, *([finest] if finest and pair in finest_pairs else [])]:
             t0 = time.perf_counter()
             g = heisenberg_lattice(box, 1.0 / r)
             op = assemble(g) if a is None else assemble(g, a(g.points), b(g.points))

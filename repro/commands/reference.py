@@ -26,8 +26,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    "benchmark's record) from the verified tables already in the data folder")
     p.add_argument("--lattice", action="store_true", help="instead: the default lattice's lambda_1 at h = 1/8 .. "
                    "1/32 for both pairs (lattice_gap.csv), for comparison with the reference")
-    p.add_argument("--finest", type=int, metavar="R", help="with --lattice: add the level h = 1/R (64: 4.2e6 nodes, "
-                   "about 7 GB)")
+    p.add_argument("--finest", type=int, metavar="R", help="with --lattice: add the level h = 1/R for the pair "
+                   "a = b = 1 (64: 4.2e6 nodes, about 7 GB)")
 
 
 def main(args: argparse.Namespace) -> int:
@@ -79,14 +79,12 @@ def _lattice(args: argparse.Namespace, data: Path) -> int:
     from ..bench.lattice_gap import LEVELS, lattice_gaps
 
     levels = list(LEVELS[:3] if args.quick else LEVELS)
-    if args.finest:
-        if args.finest <= levels[-1]:
-            raise ReproInputError(f"--finest must exceed the ladder's finest level 1/h = {levels[-1]}; "
-                                  f"got {args.finest}")
-        levels.append(args.finest)
-    rows = lattice_gaps(levels, progress=lambda line: print(line, file=sys.stderr, flush=True))
+    if args.finest and args.finest <= levels[-1]:
+        raise ReproInputError(f"--finest must exceed the ladder's finest level 1/h = {levels[-1]}; got {args.finest}")
+    rows = lattice_gaps(levels, progress=lambda line: print(line, file=sys.stderr, flush=True), finest=args.finest)
     data.mkdir(parents=True, exist_ok=True)
     path = provenance.write_csv(data / "lattice_gap.csv", pd.DataFrame(rows), float_format=None,
-                                config={"levels": levels, "mode": "quick" if args.quick else "full"})
+                                config={"levels": levels, "finest": args.finest,
+                                        "mode": "quick" if args.quick else "full"})
     print(f"wrote {path}")
     return 0
