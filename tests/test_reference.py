@@ -86,8 +86,8 @@ def test_extrapolation_recovers_a_known_limit_and_order():
 def test_the_peer_solver_keeps_mass_and_matches_the_saved_reference():
     """Crank-Nicolson with the Rannacher start conserves mass to rounding (the constants are in the
     kernel of K) and its direct and CG solves agree; the coarse run is close to the saved FEM value."""
-    a = ref.peer_run(8, 8)
-    b = ref.peer_run(8, 8, cg_above=0)
+    a = ref.peer_run(8, 20)
+    b = ref.peer_run(8, 20, cg_above=0)
     assert a.mass_drift < 1e-13 and b.mass_drift < 1e-12
     assert a.x3 == pytest.approx(b.x3, rel=1e-12)
     assert sum(a.bins) == pytest.approx(1.0, rel=1e-13) and min(a.bins) > 0
@@ -95,7 +95,8 @@ def test_the_peer_solver_keeps_mass_and_matches_the_saved_reference():
 
     saved = peers.saved_reference()
     assert saved is not None and saved["method"] == "fem"
-    assert a.x3 == pytest.approx(saved["x3"], rel=3e-3)
+    # 20 Crank-Nicolson steps on 8^3 cells: time error 6e-4 relative (measured), space 1e-4
+    assert a.x3 == pytest.approx(saved["x3"], rel=1.5e-3)
     with pytest.raises(ValueError, match="multiple of 8"):
         ref.peer_run(12, 4)
 
