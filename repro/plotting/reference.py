@@ -39,9 +39,12 @@ def lambda1_convergence(eigen, lattice, summary: dict[str, Any]) -> Figure:
             ax.set_xscale("log")
             ax.set_xlabel("cells per side (FEM: N; lattice: 1/h)")
             ax.set_title(f"a, b: {'a = b = 1' if pair == 'uniform' else 'b = a = 1/f (cosine f)'}")
-            top = float(np.nanmax([fem["lambda_1"].max(), lat["lambda_1"].max() if lat is not None and len(lat)
-                                   else -np.inf]))
-            ax.set_ylim(lo - 0.6 * (top - lo) * 0.1, min(top, lo + 4 * (hi - lo) + 0.25 * (top - lo)))
+            # the view: the band and every value from 12 cells per side on
+            shown = [fem.loc[fem["n"] >= 12, "lambda_1"].max()]
+            if lat is not None and len(lat):
+                shown.append(lat.loc[lat["inverse_h"] >= 12, "lambda_1"].max())
+            top = float(np.nanmax(shown))
+            ax.set_ylim(lo - 0.1 * (top - lo), top + 0.05 * (top - lo))
         axes[0].set_ylabel(r"$\lambda_1$")
         axes[0].legend(fontsize="small")
     return fig
