@@ -1,5 +1,10 @@
 """Lemma opprop1hol: A_a^b is self-adjoint in L^2_a with a purely discrete spectrum in
-[0, inf); -A_a^b generates a positive contraction semigroup."""
+[0, inf); -A_a^b generates a positive contraction semigroup.
+
+The checks are statements about the graph operator (a matrix: its spectrum is finite).  Part (2)
+of the lemma, as a claim about the continuous operator, fails on the Brockett box
+(repro.errata E-spectrum-not-discrete: edge modes with bounded Rayleigh quotients), and the
+"spectrum" record says so."""
 
 from __future__ import annotations
 
@@ -18,6 +23,9 @@ from .strategies import coefficients, densities, explore
 H = ("a, b in L^inf with a, b >= c > 0", "asmp1")
 LABEL = "opprop1hol"
 TITLE = "A_a^b is self-adjoint, with discrete spectrum in [0, inf); -A_a^b generates a positive contraction semigroup"
+#: what every record of this lemma says of its scope (the continuous claim (2) fails on the Brockett box)
+SCOPE = (" A statement about the graph operator, whose spectrum is finite: on the Brockett box the continuous "
+         "operator's spectrum is not purely discrete (erratum E-spectrum-not-discrete).")
 
 
 def trajectory(A, y, rate: float, decades: int = 3):
@@ -62,7 +70,7 @@ def self_adjoint(case: Case, control: bool) -> Outcome:
 
 @register(LABEL, "spectrum", title=TITLE, hypotheses=H, assumptions=("asmp1",), sense="<=",
           statement="The spectrum of A_a^b is real and nonnegative (full dense spectrum of the nonsymmetric matrix "
-                    "on the coarsest grid of the space).",
+                    "on the coarsest grid of the space)." + SCOPE,
           quantity="max(max |Im lam|, -min Re lam) / max |lam|",
           control="negative two-step couplings (gamma = 0.5): a non-Metzler 'higher-order' stencil")
 def spectrum(case: Case, control: bool) -> Outcome:
