@@ -1,8 +1,9 @@
 """The ``repro`` command.  Each subcommand lives in ``repro.commands.<name>`` and provides
 ``add_arguments(parser)`` and ``main(args) -> int``.  User errors print one line, no traceback.
 
-Environment variables that libraries read at import (``NUMBA_NUM_THREADS``, ``MPLBACKEND``) are
-checked before any command module is imported, so that a bad value is one line naming it."""
+Environment variables that libraries read at import (``NUMBA_NUM_THREADS``, ``MPLBACKEND``) and the
+resource budgets (``REPRO_MEMORY_BUDGET``, ``REPRO_MAX_STEPS``, ``REPRO_MAX_TIME_STEPS``) are checked
+before any command module is imported, so that a bad value is one line naming it."""
 
 from __future__ import annotations
 
@@ -14,7 +15,7 @@ import pkgutil
 import sys
 
 from . import __version__
-from .errors import ReproInputError
+from .errors import ReproInputError, check_budget_environment
 
 #: order shown in ``repro --help``
 ORDER = ["reproduce", "check", "run", "sweep", "verify", "bench", "book", "cite", "provenance"]
@@ -69,6 +70,7 @@ def check_environment() -> None:
     backend = os.environ.get("MPLBACKEND")
     if backend is not None:
         _check_matplotlib_backend(backend)
+    check_budget_environment()  # REPRO_MEMORY_BUDGET, REPRO_MAX_STEPS, REPRO_MAX_TIME_STEPS
 
 
 def _command_in(argv: list[str]) -> str:

@@ -46,9 +46,10 @@ def b_of(law: str, a: np.ndarray) -> np.ndarray:
 
 
 def pair(law: str, f: np.ndarray) -> FeedbackPair:
-    """The (a, b) pair of ``law`` for target values ``f`` (finite and > 0: a = 1/f must be bounded)."""
+    """The (a, b) pair of ``law`` for target values ``f`` (real, finite and > 0, and so large that a = 1/f is
+    finite: a must be bounded)."""
     require_choice("feedback law", law, LAWS)
-    a = 1.0 / require_positive("target density f", f)
+    a = 1.0 / require_positive("target density f", f, reciprocal=True)
     return FeedbackPair(law, a, b_of(law, a))
 
 

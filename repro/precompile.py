@@ -60,15 +60,15 @@ def _hybrid() -> None:
     from .particles.rng import Streams
     from .semilinear.reactions import PaperLinear
     from .spaces import HeisenbergBox, get_space
-    from .targets import brockett_balls, sphere_caps
+    from .targets import SphereCapsTarget, brockett_balls
 
     cfg = HybridConfig(0.05, 5.0, PaperLinear("left", k=1.0), PaperLinear("right", k=1.0))
     box = HeisenbergBox(lo=(0.0, 0.0, 0.0), hi=(100.0, 100.0, 100.0))
     simulate_hybrid(box, brockett_balls(floor=0.0), np.full((2, 3), 50.0), np.ones(2, bool), [0.05], cfg,
                     Streams(0, ("c",)))
     sphere = get_space("sphere")
-    simulate_hybrid(sphere, sphere_caps(), sphere.sample_uniform(np.random.default_rng(0), 2), np.ones(2, bool),
-                    [0.05], replace(cfg, eps=0.1), Streams(0, ("c",)))
+    simulate_hybrid(sphere, SphereCapsTarget(), sphere.sample_uniform(np.random.default_rng(0), 2), np.ones(2, bool),
+                    [0.05], replace(cfg, eps=0.1), Streams(0, ("c",)))  # caps for the normalized area: mass 1
 
 
 def _estimators() -> None:

@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .errors import ReproInputError, as_float_array
+from .errors import ReproInputError, as_float_array, require_time_steps
 
 
 def time_grid(times, name: str = "times", *, strict: bool, nonnegative: bool = True, start: float | None = None,
@@ -40,9 +40,15 @@ def time_grid(times, name: str = "times", *, strict: bool, nonnegative: bool = T
 
 
 def whole_steps(times: np.ndarray, dt: float, name: str = "snapshot time") -> list[int]:
-    """The number of steps dt to each time; a time that is not a whole number of steps is an error."""
+    """The number of steps dt to each time; a time that is not a whole number of steps is an error, and
+    so is a last time of more than REPRO_MAX_TIME_STEPS steps (checked before anything is counted)."""
+    ts = np.asarray(times, dtype=np.float64)
+    if ts.size:
+        last = float(np.max(np.abs(ts))) / dt  # a Python float: inf, not an error, when it overflows
+        require_time_steps(f"{name} = {float(np.max(ts)):g} with dt = {dt:g}", last,
+                           "take a shorter horizon or a larger dt")
     out = []
-    for t in np.asarray(times, dtype=np.float64):
+    for t in ts:
         n = int(round(t / dt))
         if n < 0 or abs(n * dt - t) > 1e-9 * max(1.0, abs(t)):
             raise ReproInputError(f"{name} = {t:g} is not a whole number of steps dt = {dt:g}")

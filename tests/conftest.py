@@ -11,6 +11,9 @@ from typing import Callable
 # small dense solves are faster, and reproducible to the last bit, on one BLAS thread
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 os.environ.setdefault("OMP_NUM_THREADS", "1")
+# the tests' own task module (tests/sweep_helpers.py), which their sweep configs name: a config may name only a
+# registered task module (repro.sweep.tasks.allowed_modules), and whoever runs the sweep registers this one
+os.environ.setdefault("REPRO_TASK_MODULES", "sweep_helpers")
 
 import numpy as np  # noqa: E402
 import pytest  # noqa: E402

@@ -129,7 +129,8 @@ BAD = [
     ("scalar axis", "[sweep]\ntask = 'linear-gap'\n[grid]\ndelta = 0.1\n", "must be a list"),
     ("unknown section", "[sweep]\ntask = 'linear-gap'\n[grd]\ndelta = [0.1]\n", "unknown section(s) grd"),
     ("no task", "[sweep]\nname = 'x'\n[grid]\ndelta = [0.1]\n", "must name a task"),
-    ("unknown module", "[sweep]\ntask = 't'\nmodule = 'no_such_module_xyz'\n[grid]\nx = [1]\n", "cannot import task module"),
+    ("unknown module", "[sweep]\ntask = 't'\nmodule = 'no_such_module_xyz'\n[grid]\nx = [1]\n", "not a registered task module"),
+    ("any module", "[sweep]\ntask = 't'\nmodule = 'this'\n[grid]\nx = [1]\n", "'this' is not a registered task module"),
 ]
 
 
@@ -497,8 +498,10 @@ def test_section5_example_task_sweeps_k_with_independent_replicates(tmp_path):
 
 
 def test_section5_example_task_rejects_k_without_interaction(tmp_path):
+    """Refused as the config is read (the task's budget builds each grid point's configuration), before any task runs."""
     import tomllib
 
-    cfg = parse(tomllib.loads(EXAMPLE_SWEEP.replace('"brockett-interacting"', '"brockett"')), str(tmp_path / "bad.toml"))
-    with pytest.raises(ReproInputError, match="interacting"):
+    with pytest.raises(ReproInputError, match="k = 10.0: k applies to the interacting examples"):
+        cfg = parse(tomllib.loads(EXAMPLE_SWEEP.replace('"brockett-interacting"', '"brockett"')), str(tmp_path / "bad.toml"))
         run_sweep(cfg, RunOptions(out=tmp_path / "out", serial=True, progress=False))
+    assert not (tmp_path / "out").exists()

@@ -11,7 +11,7 @@ import argparse
 import json
 import sys
 
-from ..errors import ReproInputError
+from ..errors import ReproInputError, require_output_file
 
 #: group names: each runs the benchmarks it lists
 GROUPS = {"manifolds": ("manifold-grids",), "particles": ("particles-sde", "particles-kde")}
@@ -38,6 +38,29 @@ def selected(names: list[str], benches: dict) -> list[str]:
     return list(dict.fromkeys(chosen))
 
 
+#: the fields of a saved record and their kinds (None allowed where the record has no baseline)
+FIELDS = {"name": (str,), "value": (int, float), "unit": (str,), "baseline": (int, float, type(None)),
+          "ratio": (int, float, type(None)), "baseline_name": (str,), "goal": (str,)}
+
+
+def _saved(path: str) -> dict:
+    """A saved run whose every record has the fields the comparison reads; else one line naming the first bad one."""
+    from ..bench import record
+
+    data = record.read(path)
+    for i, r in enumerate(data["records"]):
+        if not isinstance(r, dict):
+            raise ReproInputError(f"{path}: record {i} is not an object (a saved run holds records of repro bench --save)")
+        for key, kinds in FIELDS.items():
+            if key not in r:
+                raise ReproInputError(f"{path}: record {i} ({r.get('name', 'unnamed')!r}) lacks {key!r}; every record "
+                                      f"of a saved run has {', '.join(FIELDS)} (save it again with repro bench --save)")
+            if isinstance(r[key], bool) or not isinstance(r[key], kinds):
+                raise ReproInputError(f"{path}: record {i} ({r.get('name', 'unnamed')!r}) has {key} = {r[key]!r}; "
+                                      f"expected {' or '.join('null' if k is type(None) else k.__name__ for k in kinds)}")
+    return data
+
+
 def _print(records: list[dict], as_json: bool) -> None:
     if as_json:
         print(json.dumps(records, indent=1))
@@ -59,18 +82,21 @@ def main(args: argparse.Namespace) -> int:
     compare = args.compare or []
     if len(compare) > 2:
         raise ReproInputError(f"--compare takes BASE or BASE NEW (saved runs); got {len(compare)} files")
-    base = record.read(compare[0]) if compare else None
+    base = _saved(compare[0]) if compare else None
     if len(compare) == 2:
         if args.names or args.save:
             raise ReproInputError("--compare BASE NEW compares two saved runs; it takes no benchmark names or --save")
-        records = record.read(compare[1])["records"]
+        records = _saved(compare[1])["records"]
     else:
         names = args.names
         if base is not None and not names:  # the benchmarks of the saved run
             names = [n for n in dict.fromkeys(r.get("bench") for r in base["records"]) if n in benches]
+        chosen = selected(names, benches)
+        if args.save:
+            require_output_file(args.save, "--save")  # before the benchmarks run: a bad path must not cost their time
         load_before = record.load()
         records = []
-        for name in selected(names, benches):
+        for name in chosen:
             records += [{**r.to_json(), "bench": name} for r in benches[name](quick=args.quick)]
         if args.save:
             print(f"saved {len(records)} records with the machine facts to {record.save(args.save, records, load_before)}",

@@ -32,6 +32,7 @@ def main(args: argparse.Namespace) -> int:
     from ..errors import ReproInputError, require_output_dir, require_reachable_scheduler
     from ..section5 import Mode
     from ..section5.reproduce import manifest_summary, refresh_from_results, reproduce
+    from ..section5.studies import require_feasible_plan
     from ..sweep.runner import local_workers
 
     if args.from_results is not None:
@@ -50,10 +51,11 @@ def main(args: argparse.Namespace) -> int:
     if args.workers is not None and args.workers < 1:
         raise ReproInputError(f"--workers must be an integer >= 1; got {args.workers}")
     workers = local_workers(args.workers, args.scheduler)
+    mode = Mode(full=args.full, agents=args.agents, seeds=args.seeds)
+    require_feasible_plan(mode)  # from the declarations alone, before the folder is made
     require_output_dir(args.out)
     if args.scheduler is not None:
         require_reachable_scheduler(args.scheduler, 10.0)
-    mode = Mode(full=args.full, agents=args.agents, seeds=args.seeds)
     manifest = reproduce(args.out, mode, refresh_data=args.refresh_data, allow_dirty=args.allow_dirty,
                          scheduler=args.scheduler, workers=workers, progress=sys.stderr.isatty(),
                          command=" ".join(["repro", *sys.argv[1:]]) if sys.argv[0].endswith("repro") else None)

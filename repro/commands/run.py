@@ -19,12 +19,14 @@ def main(args: argparse.Namespace) -> int:
     from .. import provenance
     from ..errors import require_count, require_output_dir
     from ..examples import config, run_example
+    from ..examples.run import require_feasible
     from ..io import clean_temporaries
     from ..plotting import save
     from ..section5.registry import of_example
 
     cfg = config(args.example, quick=not args.full)
     seed = require_count("--seed", args.seed, minimum=0)
+    require_feasible(cfg)  # from the configuration alone, before the folder is made
     out = require_output_dir(args.out)  # before the run: a bad folder must not cost its minutes
     clean_temporaries(out)
     result = run_example(cfg, seed, progress=sys.stderr.isatty())

@@ -13,7 +13,7 @@ from functools import lru_cache
 
 import numpy as np
 
-from ..errors import require_choice
+from ..errors import require_choice, require_count, require_positive_scalar, require_time_steps
 from ..particles.ensemble import SphereCells, cell_masses, l1_distance, regular_cells, sampling_floor
 from ..particles.rng import Streams
 from ..spaces import HeisenbergBox
@@ -167,7 +167,32 @@ RUNNERS = {"brockett": run_brockett, "so3": run_so3, "brockett-interacting": run
            "sphere-interacting": run_interacting}
 
 
-def run_example(cfg: ExampleConfig, seed: int = 0, progress: bool = False) -> ExampleResult:
-    """Run one seed of an example."""
+#: coordinates stored per agent (SO(3): a rotation matrix)
+COORDINATES = {"brockett": 3, "so3": 9, "brockett-interacting": 3, "sphere-interacting": 3}
+
+
+def require_feasible(cfg: ExampleConfig) -> None:
+    """Refuse, before anything is drawn or allocated, a run whose time steps (horizon / dt), agent-steps
+    (n_agents x time steps) or memory (the positions at every record time, curve_every apart) exceed the
+    budgets of :mod:`repro.errors`; each message names the parameter."""
+    from ..particles.sde import require_run_size
+
     require_choice("example", cfg.name, RUNNERS)
+    n = require_count("n_agents", cfg.n_agents, 1)
+    horizon = require_positive_scalar("horizon", cfg.horizon)
+    dt = require_positive_scalar("dt", cfg.dt)
+    every = require_positive_scalar("curve_every", cfg.curve_every)
+    steps = horizon / dt  # a Python float: inf, not an error, when it overflows
+    require_time_steps(f"{cfg.name}: horizon = {horizon:g} s with dt = {dt:g} s", steps, "take a shorter horizon")
+    records = horizon / every + 1.0
+    require_time_steps(f"{cfg.name}: horizon = {horizon:g} s recorded every {every:g} s", records,
+                       "take a shorter horizon or a larger curve_every")
+    require_run_size(f"{cfg.name}: n_agents = {n}, horizon = {horizon:g} s", n, steps, int(records),
+                     COORDINATES[cfg.name], per_agent=256.0 if cfg.interacting else 64.0)
+
+
+def run_example(cfg: ExampleConfig, seed: int = 0, progress: bool = False) -> ExampleResult:
+    """Run one seed of an example (refused at once, by :func:`require_feasible`, if it cannot fit or finish)."""
+    require_choice("example", cfg.name, RUNNERS)
+    require_feasible(cfg)
     return RUNNERS[cfg.name](cfg, seed, progress)

@@ -36,9 +36,9 @@ import math
 import numpy as np
 import scipy.sparse as sps
 
-from ..errors import ReproInputError, require_choice, require_positive_scalar
+from ..errors import ReproInputError, require_choice, require_open_interval, require_positive_scalar
 from ..spaces.boxes import CoordinateBox, EuclideanBox, HeisenbergBox
-from .graph import WeightedGraph
+from .graph import BUILD_BYTES_PER_NODE, WeightedGraph, require_build_memory
 
 
 def _as_counts(n, d: int) -> tuple[int, ...]:
@@ -61,6 +61,8 @@ def euclidean_box_graph(box: EuclideanBox, n) -> WeightedGraph:
         raise ReproInputError(f"euclidean_box_graph needs a box space (e.g. EuclideanBox); got {type(box).__name__}")
     d = box.ambient_dim
     counts = _as_counts(n, d)
+    require_build_memory(f"euclidean_box_graph: n = {n!r} cells per side", float(np.prod(np.asarray(counts, float))),
+                         "take fewer cells per side", BUILD_BYTES_PER_NODE * max(1.0, d / 3.0))
     h = box.lengths / np.asarray(counts)
     vol = float(np.prod(h))
     grids = np.meshgrid(*[box.lo[k] + (np.arange(counts[k]) + 0.5) * h[k] for k in range(d)], indexing="ij")
@@ -100,14 +102,19 @@ def heisenberg_lattice(box: HeisenbergBox, h: float, theta: float = 0.5, edges: 
     equal size plus 1/h small pieces along the edges where the x3-faces meet the sides x1 = lo1,
     x2 = lo2 (10, 14, 18 components at h = 1/8, 1/12, 1/16).
     """
-    if not isinstance(box, CoordinateBox):
-        raise ReproInputError(f"heisenberg_lattice needs a box space (e.g. HeisenbergBox); got {type(box).__name__}")
+    if not isinstance(box, HeisenbergBox):
+        raise ReproInputError(f"heisenberg_lattice needs the Heisenberg box (its edges are flows of the Brockett fields); "
+                              f"got {type(box).__name__}" + ("; use euclidean_box_graph for it" if isinstance(box, EuclideanBox) else ""))
     h = require_positive_scalar("lattice spacing h", h)
     require_choice("edge set", edges, ("four", "two"))
     require_choice("x3-face treatment", boundary, ("drop", "clamp", "mirror"))
-    if edges == "four" and not 0.0 < theta < 1.0:
-        raise ReproInputError(f"theta must lie in (0, 1) for the four-edge lattice; got {theta}")
+    if edges == "four":
+        theta = require_open_interval("theta (the share of the X1, X2 edges in the four-edge lattice)", theta, 0.0, 1.0)
     L = box.lengths
+    side = [float(v) / h for v in L[:2]]  # Python floats: inf, not an error, on overflow
+    nodes = side[0] * side[1] * (float(L[2]) / (h * h) + 1.0) if h * h > 0.0 else math.inf
+    require_build_memory(f"heisenberg_lattice: lattice spacing h = {h:g} on a box of sides "
+                         f"{' x '.join(f'{v:g}' for v in L)}", nodes, "take a larger h")
     nx = _integer_ratio("box length L1 / h", L[0] / h)
     ny = _integer_ratio("box length L2 / h", L[1] / h)
     nz = _integer_ratio("box length L3 / h^2", L[2] / h**2)

@@ -14,7 +14,17 @@ import numpy as np
 import scipy.sparse as sps
 from scipy.sparse.csgraph import connected_components
 
-from ..errors import ReproInputError, as_float_array
+from ..errors import ReproInputError, as_float_array, require_memory
+
+#: peak bytes per node of building a grid graph (points, index arrays, the COO triplets, the CSR matrix and
+#: its symmetry check): 400 to 590 B measured on the Euclidean, Heisenberg, nilmanifold, S^2 and SO(3)
+#: builders from 1.6e4 to 4.1e6 nodes; twice that, for the temporaries of other sizes
+BUILD_BYTES_PER_NODE = 1024.0
+
+
+def require_build_memory(what: str, nodes: float, hint: str, bytes_per_node: float = BUILD_BYTES_PER_NODE) -> float:
+    """Refuse a grid of ``nodes`` nodes whose build would exceed the memory budget (before anything is allocated)."""
+    return require_memory(f"{what} ({nodes:.3g} nodes)", nodes * bytes_per_node, hint)
 
 
 @dataclass(frozen=True, eq=False)
@@ -36,6 +46,11 @@ class WeightedGraph:
         pts = as_float_array("node points", self.points)
         if pts.ndim != 2 or pts.shape[0] != w.size:
             raise ReproInputError(f"node points must have shape ({w.size}, d); got {pts.shape}")
+        kind = getattr(getattr(self.C, "dtype", None), "kind", None) or np.asarray(self.C).dtype.kind
+        if kind == "c":
+            raise ReproInputError("conductances are complex; give real c_ij >= 0 (the imaginary part would be dropped)")
+        if kind not in "biuf":
+            raise ReproInputError(f"conductances must be a real (sparse) matrix; got {type(self.C).__name__}")
         C = sps.csr_matrix(self.C, dtype=np.float64)
         if C.shape != (w.size, w.size):
             raise ReproInputError(f"conductances must be {w.size}x{w.size}; got {C.shape}")

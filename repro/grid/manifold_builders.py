@@ -52,10 +52,10 @@ import math
 import numpy as np
 import scipy.sparse as sps
 
-from ..errors import ReproInputError, require_choice, require_count
+from ..errors import ReproInputError, require_choice, require_count, require_memory, require_steps
 from ..spaces.so3 import SO3, euler_matrices, flatten, log_rotation
 from ..spaces.sphere import Sphere, rotate, rotation
-from .graph import WeightedGraph
+from .graph import WeightedGraph, require_build_memory
 
 #: tolerance for "the flow endpoint is this node" (unit vectors / rotation entries)
 _EXACT = 1e-10
@@ -82,6 +82,7 @@ def sphere_grid(space: Sphere, n: int, variant: str = "sub-laplacian") -> Weight
         raise ReproInputError(f"sphere_grid needs the sphere space; got {type(space).__name__}")
     n = require_count("rows of the sphere grid", n, 3)
     require_choice("sphere grid variant", variant, ("sub-laplacian", "laplacian", "latitude"))
+    require_build_memory(f"sphere_grid: n = {n} rows", 2.0 + (n - 2.0) * 2.0 * n, "take fewer rows")
     nt, nphi = n, 2 * n
     dth, dph = math.pi / nt, 2 * math.pi / nphi
     tf = np.linspace(0.0, math.pi, nt + 1)
@@ -164,6 +165,8 @@ def so3_grid(space: SO3, n: int, M: int | None = None, variant: str = "sub-lapla
     """The Euler-angle grid with n (even) beta-rows, 2n gamma-columns and 2nM alpha-nodes (default
     M = n; module docstring)."""
     lay = _so3_layout(space, n, M, variant)
+    require_build_memory(f"so3_grid: n = {lay['n']} rows, M = {lay['M']}", 4.0 * float(lay["n"]) ** 3 * lay["M"],
+                         "take fewer rows or a smaller M")
     nb, ng, na, dg, da, bc = lay["nb"], lay["ng"], lay["na"], lay["dg"], lay["da"], lay["bc"]
     ga = (np.arange(ng) + 0.5) * dg
     al = np.arange(na) * da
@@ -224,8 +227,20 @@ def so3_grid_spectrum(space: SO3, n: int, k: int, M: int | None = None, variant:
         off_i = -face_i / sqrt(w_i w_{i+1}),  t_q = 2 pi q / n_gamma,  t_p = 2 pi p / n_alpha.
     Cost O(n^5 M) instead of a sparse factorization; the theorem checks compare it with
     repro.grid.spectrum.low_spectrum on the assembled graph."""
-    lay = _so3_layout(space, n, M, variant)
+    if not isinstance(space, SO3):
+        raise ReproInputError(f"the SO(3) grid needs the SO(3) space; got {type(space).__name__}")
+    n = require_count("rows of the SO(3) grid", n, 2)
+    M = require_count("alpha nodes per gamma step (M)", M if M is not None else (1 if variant == "fixed-fibre" else n), 1)
     k = require_count("number of eigenvalues", k, 1)
+    blocks = 4.0 * n * n * M  # (gamma, alpha) Fourier pairs, one n x n block each
+    if k > blocks * n:
+        raise ReproInputError(f"number of eigenvalues k = {k} is above the {blocks * n:.0f} nodes of the SO(3) grid "
+                              f"(n = {n}, M = {M}); ask for k <= {blocks * n:.0f}")
+    require_memory(f"so3_grid_spectrum: n = {n} rows, M = {M} ({blocks:.3g} blocks of {n} x {n})",
+                   3.0 * 8.0 * blocks * n * n, "take fewer rows or a smaller M")
+    require_steps(f"so3_grid_spectrum: n = {n} rows, M = {M} ({blocks:.3g} blocks of {n} x {n})", blocks * float(n) ** 3,
+                  "take fewer rows or a smaller M", unit="operations (block size^3 per block)")
+    lay = _so3_layout(space, n, M, variant)
     nb, ng, na = lay["nb"], lay["ng"], lay["na"]
     w, face = lay["cell"], lay["face"]
     tq = 2 * np.pi * np.arange(ng) / ng

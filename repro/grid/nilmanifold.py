@@ -41,10 +41,17 @@ from __future__ import annotations
 import numpy as np
 import scipy.sparse as sps
 
-from ..errors import ReproInputError, require_choice, require_count
+from ..errors import (
+    ReproInputError,
+    require_choice,
+    require_count,
+    require_memory,
+    require_open_interval,
+    require_steps,
+)
 from ..spaces.nilmanifold import COVER, Nilmanifold, reduce_mod_gamma
 from .discretize import Discretization, register_discretization
-from .graph import WeightedGraph
+from .graph import WeightedGraph, require_build_memory
 
 #: integer controls (c1, c2) of the flow edges of each edge set, with their share of theta
 EDGE_SETS = {"four": ((1, 0), (0, 1), (1, 1), (1, -1)), "two": ((1, 0), (0, 1)), "first": ((1, 0),)}
@@ -74,8 +81,9 @@ def nilmanifold_lattice(space: Nilmanifold, n: int, theta: float = 0.5, edges: s
         raise ReproInputError(f"nilmanifold_lattice needs the nilmanifold space; got {type(space).__name__}")
     n = require_count("lattice level n (h = 1/n)", n, 2)
     require_choice("edge set", edges, EDGE_SETS)
-    if edges == "four" and not 0.0 < theta < 1.0:
-        raise ReproInputError(f"theta must lie in (0, 1) for the four-edge lattice; got {theta}")
+    if edges == "four":
+        theta = require_open_interval("theta (the share of the X1, X2 edges in the four-edge lattice)", theta, 0.0, 1.0)
+    require_build_memory(f"nilmanifold_lattice: level n = {n}", float(n) ** 4, "take a smaller n")
     h = 1.0 / n
     moves = EDGE_SETS[edges]
     share = {"four": [theta, theta, (1 - theta) / 2, (1 - theta) / 2], "two": [1.0, 1.0], "first": [1.0]}[edges]
@@ -104,8 +112,19 @@ def lattice_spectrum(space: Nilmanifold, n: int, k: int, theta: float = 0.5, edg
     (i', j', l').  Blocks q and -q are complex conjugate (same eigenvalues).  Every block is solved
     densely, so the list is the exact low spectrum of the graph (no eigenvalue can be missed).
     """
-    g = nilmanifold_lattice(space, n, theta=theta, edges=edges)
+    if not isinstance(space, Nilmanifold):
+        raise ReproInputError(f"lattice_spectrum needs the nilmanifold space; got {type(space).__name__}")
+    n = require_count("lattice level n (h = 1/n)", n, 2)
     k = require_count("number of eigenvalues k", k, 1)
+    if k > n**4:
+        raise ReproInputError(f"number of eigenvalues k = {k} is above the {n**4} nodes of the lattice of level "
+                              f"n = {n} (its spectrum has n^4 = {n**4} values); ask for k <= {n**4}")
+    m = float(n) ** 2  # the size of each of the n^2 / 2 + 1 dense blocks
+    require_memory(f"lattice_spectrum: level n = {n} (dense blocks of {m:.3g}^2 complex entries, lattice of "
+                   f"{float(n) ** 4:.3g} nodes)", 48.0 * m * m + 1024.0 * float(n) ** 4, "take a smaller n")
+    require_steps(f"lattice_spectrum: level n = {n} ({n * n // 2 + 1} dense Hermitian eigenproblems of size {n * n})",
+                  (n * n // 2 + 1) * m**3, "take a smaller n", unit="operations (block size^3 per block)")
+    g = nilmanifold_lattice(space, n, theta=theta, edges=edges)
     nz = n * n
     base = np.flatnonzero(g.points[:, 2] == 0.0)  # the nodes (i, j, 0), in (i, j) order
     rows = g.C[base].tocoo()

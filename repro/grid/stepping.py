@@ -34,6 +34,8 @@ from ..errors import (
     require_choice,
     require_nonnegative_scalar,
     require_positive_scalar,
+    require_steps,
+    require_time_steps,
 )
 from .kernels import PARALLEL_MIN_NNZ, CSRMatVec, SlicedRows, _poisson_series, _taylor_series
 from .operator import GeneratorA
@@ -243,6 +245,11 @@ class ImplicitEuler:
         return z / self.op.a
 
     def advance(self, y: np.ndarray, t: float) -> np.ndarray:
+        t = require_nonnegative_scalar("time t", t)
+        require_time_steps(f"ImplicitEuler.advance: t = {t:g} with dt = {self.dt:g}", t / self.dt, "take a larger dt")
+        require_steps(f"ImplicitEuler.advance: t = {t:g} with dt = {self.dt:g} on {self.op.graph.n} nodes",
+                      t / self.dt * self.op.graph.n, "take a larger dt", unit="node-steps")
+        y = as_float_array("y", y, (self.op.graph.n,))
         nsteps = int(round(t / self.dt))
         if nsteps < 0 or abs(nsteps * self.dt - t) > 1e-9 * max(1.0, t):
             raise ReproInputError(f"t = {t} is not a whole number of steps dt = {self.dt}")

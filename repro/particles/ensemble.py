@@ -384,7 +384,7 @@ def _box_overlaps(boxes, vals, e1, e2, n2, off, colz, node, out):
 def project_onto_cells(y: np.ndarray, grid: GridCells, cells: GridCells) -> np.ndarray:
     """The masses on ``cells`` (the particles' L1 cells) of a grid solution y (node values on ``grid``'s
     cells): the finite-volume reading of y, y_i on cell i of the grid, integrated exactly over each cell
-    (sum_i y_i |grid cell i cap cell c|); their total is sum_i w_i y_i when both tile the same box."""
+    (sum_i y_i ``|grid cell i cap cell c|``); their total is sum_i w_i y_i when both tile the same box."""
     y = as_float_array("grid solution y", y, (grid.n,))
     if not (np.allclose(grid.lo, cells.lo) and np.allclose(grid.hi, cells.hi)):
         raise ReproInputError(f"the grid's box {list(grid.lo)} to {list(grid.hi)} is not the cells' box "
@@ -414,9 +414,21 @@ def l1_distance(counts: np.ndarray, p: np.ndarray, n_total: int | None = None) -
     """sum_i |n_i / N - p_i|, N = sum_i n_i unless ``n_total`` is given (e.g. all agents, when the
     counts are those of the stopped ones and p has the target's full mass)."""
     counts, p = same_shape_arrays("counts", counts, "cell masses p", p)
+    if counts.size and counts.min() < 0:
+        raise ReproInputError(f"counts must be >= 0 (agents per cell); the minimum is {counts.min():g} at cell "
+                              f"{int(np.argmin(counts.ravel()))}")
+    if p.size and p.min() < 0:
+        raise ReproInputError(f"cell masses p must be >= 0 (a target's mass per cell); the minimum is {p.min():g} at cell "
+                              f"{int(np.argmin(p.ravel()))}")
+    total = float(p.sum())
+    if abs(total - 1.0) > 1e-9:
+        raise ReproInputError(f"cell masses p sum to {total:.12g}, not 1; divide them by their sum (the target's "
+                              "mass over the cells must be 1)")
     N = counts.sum() if n_total is None else require_nonnegative_scalar("n_total", n_total)
     if N <= 0:
         raise ReproInputError("the ensemble is empty (no agents counted)")
+    if n_total is not None and counts.sum() > N:
+        raise ReproInputError(f"the counts add up to {counts.sum():g} agents, more than n_total = {N:g}")
     return float(np.abs(counts / N - p).sum())
 
 

@@ -43,7 +43,7 @@ from .ensemble import progress_bar
 from .kde import cell_list, cell_sums, normalization, search_radius
 from .reflection import REFLECTIONS, velocity
 from .rng import Streams, chunk_bounds
-from .sde import displace, rotate_point
+from .sde import displace, require_normalized_target, require_run_size, rotate_point
 from .threads import threads_for
 from .xoshiro import normal, uniform
 
@@ -285,6 +285,11 @@ def simulate_hybrid(space: Space, yd, x0, moving0, times, config: HybridConfig, 
         raise ReproInputError(f"initial states must have one entry per agent; got shape {moving.shape}")
     ts = time_grid(times, "snapshot times", strict=False)
     steps = whole_steps(ts, config.dt)
+    # the positions and states at every snapshot, the moving count and switches of every step, and per agent the
+    # kernel estimate's scratch (sources, cells, sums, rates)
+    require_run_size("simulate_hybrid", len(X), float(steps[-1]), ts.size, d, per_agent=256.0,
+                     extra_bytes=24.0 * float(steps[-1]))
+    require_normalized_target(yd, space, "the target y^d")
     yd_at = _target(yd, X)
     if step.family == "box":
         lo, hi = np.asarray(space.lo, float), np.asarray(space.hi, float)

@@ -34,7 +34,16 @@ import numba as nb
 import numpy as np
 from scipy import integrate
 
-from ..errors import ReproInputError, as_float_array, require_choice, require_count, require_positive_scalar
+from ..errors import (
+    ReproInputError,
+    as_float_array,
+    require_choice,
+    require_count,
+    require_indices,
+    require_memory,
+    require_points,
+    require_positive_scalar,
+)
 from .threads import threads_for
 
 GEOMETRIES = ("euclidean", "sphere")
@@ -62,9 +71,58 @@ def _sphere_integral(eps: float) -> float:
     return 2.0 * pi * val
 
 
+#: the smallest kernel width: below it eps^3 (and the cell volumes of the neighbour search) underflow,
+#: c(eps) = 1 / (eps^3 I_3) overflows, and the search divides by zero
+MIN_EPS = 1e-100
+#: how far from |x| = 1 a point on S^2 may be (the sphere steppers keep |x| = 1 to rounding)
+UNIT_TOLERANCE = 1e-6
+
+
+def _width(eps) -> float:
+    """The kernel width: a positive finite number >= MIN_EPS."""
+    eps = require_positive_scalar("kernel width eps", eps)
+    if eps < MIN_EPS:
+        raise ReproInputError(f"kernel width eps = {eps:g} is below {MIN_EPS:g}: eps^3 underflows, so the kernel's "
+                              "normalization c(eps) = 1 / (eps^3 I_3) and the neighbour search overflow; "
+                              "give a wider eps")
+    return eps
+
+
+def _on_sphere(name: str, pts: np.ndarray) -> None:
+    """Refuse points of the geodesic kernel that are not unit vectors (their kernel sums would be 0)."""
+    if pts.size:
+        off = np.abs(np.linalg.norm(pts, axis=1) - 1.0)
+        if off.max() > UNIT_TOLERANCE:
+            k = int(np.argmax(off))
+            raise ReproInputError(f"{name} must lie on the unit sphere for geometry 'sphere'; point {k} has |x| = "
+                                  f"{np.linalg.norm(pts[k]):.6g} (normalize them, or use geometry 'euclidean')")
+
+
+def cell_list_bytes(src: np.ndarray, r: float, sphere: bool) -> float:
+    """Bytes of the cell list :func:`cell_list` makes for these sources (the cell count of ``_layout``, in Python)."""
+    m = src.shape[0]
+    if sphere:
+        span = np.full(3, 2.0 + 2e-12)
+    elif m:
+        span = src.max(axis=0) - src.min(axis=0)
+    else:
+        span = np.zeros(3)
+    span = [float(v) for v in span]
+    volume = max(span[0], r) * max(span[1], r) * max(span[2], r)
+    per_cell = m * r**3.0 / max(volume, 1e-300)
+    h = r / (2 if per_cell > DENSE else 1)
+    cap = max(4096.0, MAX_CELLS_PER_SOURCE * m)
+    if h**3.0 == 0.0 or volume / h**3.0 > cap:
+        h = (volume / cap) ** (1.0 / 3.0)
+    cells = 1.0
+    for v in span:
+        cells *= max(1.0, np.floor(v / h) + 1.0) if h > 0 else 1.0
+    return 8.0 * cells + 64.0 * m
+
+
 def normalization(eps: float, geometry: str = "euclidean") -> float:
     """c(eps) with c(eps) int K_eps(x, y) dx = 1 (Lebesgue measure in R^3, area on S^2)."""
-    eps = require_positive_scalar("kernel width eps", eps)
+    eps = _width(eps)
     require_choice("kernel geometry", geometry, GEOMETRIES)
     if geometry == "euclidean":
         return 1.0 / (eps**3 * bump_integral_r3())
@@ -260,18 +318,33 @@ class BumpKDE:
 
     def __post_init__(self) -> None:
         require_choice("kernel geometry", self.geometry, GEOMETRIES)
-        eps = require_positive_scalar("kernel width eps", self.eps)
+        eps = _width(self.eps)
         src = as_float_array("kernel sources", self.sources)
         src = np.ascontiguousarray(src.reshape(-1, 3) if np.size(self.sources) == 0 else src)
         if src.ndim != 2 or src.shape[1] != 3:
             raise ReproInputError(f"kernel sources must have shape (n, 3); got {src.shape}")
         n_norm = require_count("the normalizing agent count N_p (n_norm)", self.n_norm, 1)
-        if self.geometry == "sphere" and eps > pi:
-            raise ReproInputError(f"the geodesic kernel needs eps <= pi; got {eps}")
+        if self.geometry == "sphere":
+            if eps > pi:
+                raise ReproInputError(f"the geodesic kernel needs eps <= pi; got {eps}")
+            _on_sphere("kernel sources", src)
+        r = search_radius(eps, self.geometry)
+        spread = float(np.ptp(src, axis=0).max()) if len(src) else 0.0
+        require_memory(f"BumpKDE: {len(src)} sources spread over {spread:.3g} with eps = {eps:g} (the neighbour "
+                       "search's cells)", cell_list_bytes(src, r, self.geometry == "sphere"),
+                       "use a wider eps, or sources closer together")
         object.__setattr__(self, "sources", src)
         object.__setattr__(self, "eps", eps)
         object.__setattr__(self, "n_norm", n_norm)
-        object.__setattr__(self, "_grid", cell_list(src, search_radius(eps, self.geometry), self.geometry == "sphere"))
+
+    @property
+    def _grid(self) -> tuple:
+        """The sources' cell list, built (compiled code) at the first query, after every input was checked."""
+        grid = self.__dict__.get("_cells")
+        if grid is None:
+            grid = cell_list(self.sources, search_radius(self.eps, self.geometry), self.geometry == "sphere")
+            object.__setattr__(self, "_cells", grid)
+        return grid
 
     @property
     def c(self) -> float:
@@ -283,9 +356,11 @@ class BumpKDE:
         pts = np.ascontiguousarray(as_float_array("query points", points))
         if pts.ndim != 2 or pts.shape[1] != 3:
             raise ReproInputError(f"query points must have shape (n, 3); got {pts.shape}")
-        ex = np.full(len(pts), -1, np.int64) if exclude is None else np.ascontiguousarray(exclude, dtype=np.int64)
-        if ex.shape != (len(pts),):
-            raise ReproInputError(f"exclude must have one entry per query point; got shape {ex.shape}")
+        if self.geometry == "sphere":
+            _on_sphere("query points", pts)
+        ex = (np.full(len(pts), -1, np.int64) if exclude is None else
+              np.ascontiguousarray(require_indices("exclude (a source index per query point, -1 for none)", exclude,
+                                                   len(pts), len(self.sources))))
         same = pts.shape == self.sources.shape and np.array_equal(pts, self.sources)
         out = np.empty(len(pts))
         with threads_for(len(pts) * 32):
@@ -302,8 +377,17 @@ class BumpKDE:
 def brute_force(sources: np.ndarray, points: np.ndarray, eps: float, geometry: str = "euclidean",
                 block: int = 256) -> np.ndarray:
     """Unnormalized kernel sums by plain NumPy over all pairs (reference and benchmark baseline)."""
-    src = np.asarray(sources, dtype=np.float64)
-    pts = np.asarray(points, dtype=np.float64)
+    require_choice("kernel geometry", geometry, GEOMETRIES)
+    eps = _width(eps)
+    src = require_points("kernel sources", sources, 3)
+    pts = require_points("query points", points, 3)
+    block = require_count("block", block, 1)
+    if geometry == "sphere":
+        _on_sphere("kernel sources", src)
+        _on_sphere("query points", pts)
+    require_memory(f"brute_force: blocks of {block} queries against {len(src)} sources",
+                   6.0 * 8.0 * min(block, len(pts)) * len(src),
+                   "use BumpKDE (the neighbour search), or a smaller block")
     out = np.empty(len(pts))
     for a in range(0, len(pts), block):
         P = pts[a:a + block]

@@ -30,7 +30,16 @@ import numba as nb
 import numpy as np
 import scipy.sparse as sps
 
-from ..errors import ReproInputError, as_float_array, require_choice, require_count, require_density
+from ..errors import (
+    ReproInputError,
+    as_float_array,
+    require_choice,
+    require_count,
+    require_density,
+    require_memory,
+    require_steps,
+    require_time_steps,
+)
 from ..grid.operator import GeneratorA
 from ..timegrid import time_grid
 from .ensemble import progress_bar
@@ -141,6 +150,11 @@ def linear_twin(op: GeneratorA, y0, times, n_agents: int, streams: Streams | Non
     y0 = require_density("initial density y0", y0, g.w)
     n = require_count("number of agents", n_agents)
     ts = _times(times)
+    # an agent makes about (largest exit rate) x t jumps: the chain's work, counted before it runs
+    require_steps(f"linear_twin: {n} agents to t = {float(ts[-1]):g} at exit rates up to {op.rate:.3g}",
+                  n * (op.rate * float(ts[-1]) + 1.0), "take fewer agents or a shorter time", unit="agent-jumps")
+    require_memory(f"linear_twin: {n} agents, {ts.size} records of {g.n} node counts",
+                   8.0 * ts.size * g.n + 48.0 * n, "take fewer agents or fewer records")
     streams = streams or Streams(0, ("lattice-twin",))
     chain = JumpChain.of(op, rates)
     nodes = _initial_nodes(streams.generator("initial"), g.w * y0, n)
@@ -203,6 +217,12 @@ def semilinear_twin(model, y1_0, y2_0, times, dt: float, n_agents: int, streams:
     dt = require_positive_scalar("dt", dt)
     n = require_count("number of agents", n_agents)
     ts = _times(times)
+    nsteps = float(ts.size) + float(ts[-1]) / dt  # a Python float: inf, not an error, on overflow
+    require_time_steps(f"semilinear_twin: times up to {float(ts[-1]):g} with dt = {dt:g}", nsteps, "take a larger dt")
+    require_steps(f"semilinear_twin: {n} agents x {nsteps:.3g} time steps", n * nsteps,
+                  "take fewer agents or a larger dt")
+    require_memory(f"semilinear_twin: {n} agents, {ts.size} records of {g.n} node counts",
+                   16.0 * ts.size * g.n + 64.0 * n, "take fewer agents or fewer records")
     streams = streams or Streams(0, ("semilinear-twin",))
     rng0 = streams.generator("initial")
     P = np.concatenate([g.w * y1, g.w * y2])

@@ -44,9 +44,10 @@ from dataclasses import dataclass, field
 import numba as nb
 import numpy as np
 
-from ..errors import ReproInputError, as_float_array, require_choice, require_positive_scalar
-from ..spaces import Space
-from ..targets import FunctionTarget, GridTarget, accepted_targets
+from ..errors import (ReproInputError, as_float_array, require_choice, require_memory, require_positive_scalar,
+                      require_steps, require_unit_mass)
+from ..spaces import CoordinateBox, Space, Sphere
+from ..targets import CosineTarget, FunctionTarget, GridTarget, UnionTarget, accepted_targets
 from ..timegrid import time_grid, whole_steps
 from .codes import EUCLIDEAN, HEISENBERG, SO3_RIGHT_INVARIANT, SPHERE, Stepper, stepper
 from .coefficients import (KIND_BALLS, KIND_CONSTANT, compile_target, dv_df, f3, f_gradient, f_value,
@@ -94,6 +95,67 @@ class SDERun:
     @property
     def n_agents(self) -> int:
         return self.positions.shape[1]
+
+
+def target_mass(target, space: Space) -> float | None:
+    """int f dmu over ``space`` for a target whose integral is known exactly, else None.
+
+    Exact for a UnionTarget of disjoint balls on a box (ball-box intersections), of caps on S^2, a
+    CosineTarget on a box, and an object whose ``compiled_form()`` gives (one of those, a scale).
+    A ball target whose every ball lies outside the box is refused here with its own line.
+    """
+    scale = 1.0
+    form = getattr(target, "compiled_form", None)
+    if callable(form):
+        target, scale = form()
+    if isinstance(target, UnionTarget) and (target.kind == "ball") != isinstance(space, CoordinateBox):
+        raise ReproInputError(f"a target of {target.kind}s is not a density on the {space.name} space (balls are for "
+                              "the boxes, caps for S^2); give a target made for this space")
+    if isinstance(target, UnionTarget) and target.kind == "ball" and isinstance(space, CoordinateBox):
+        from .ensemble import ball_box_volume
+
+        if len(target.centers[0]) != space.ambient_dim:
+            return None
+        inside = [ball_box_volume(c, target.radius, space.lo, space.hi) for c in target.centers]
+        if max(inside) == 0.0:
+            raise ReproInputError(f"every ball of the target (radius {target.radius:g}, the first at "
+                                  f"{tuple(float(v) for v in target.centers[0])}) lies outside the box "
+                                  f"{space.lo} to {space.hi}; give a target inside the space")
+        return float(scale * target.c * (sum(inside) + target.floor * space.volume))
+    if isinstance(target, UnionTarget) and target.kind == "cap" and isinstance(space, Sphere):
+        area = target.c * (target.support_volume + target.floor * 4.0 * np.pi)  # for the area measure
+        return float(scale * area * space.volume / space.unnormalized_volume)
+    if isinstance(target, CosineTarget) and isinstance(space, CoordinateBox) and len(target.lo) == space.ambient_dim:
+        tlo, thi = np.asarray(target.lo), np.asarray(target.hi)
+        lo, hi = np.asarray(space.lo), np.asarray(space.hi)
+        k = np.pi * np.asarray(target.modes) / (thi - tlo)
+        prod = 1.0
+        for j in range(len(lo)):
+            a, b = lo[j] - tlo[j], hi[j] - tlo[j]
+            prod *= (b - a) if k[j] == 0 else (np.sin(k[j] * b) - np.sin(k[j] * a)) / k[j]
+        return float(scale * (space.volume + target.alpha * prod) / target.volume)
+    return None
+
+
+def require_normalized_target(target, space: Space, name: str = "the target") -> None:
+    """Refuse a target of known integral (:func:`target_mass`) whose mass over ``space`` is not 1."""
+    mass = target_mass(target, space)
+    if mass is not None:
+        require_unit_mass(name, mass, rtol=1e-9, what=f"the {space.name} space")
+
+
+def run_bytes(n_agents: int, snapshots: int, d: int, per_agent: float = 64.0) -> float:
+    """Bytes a particle run holds: the positions at each snapshot, the state, and ``per_agent`` of scratch."""
+    return float(n_agents) * (8.0 * d * (snapshots + 2) + 2.0 * snapshots + per_agent)
+
+
+def require_run_size(what: str, n_agents: int, steps: float, snapshots: int, d: int, per_agent: float = 64.0,
+                     extra_bytes: float = 0.0) -> None:
+    """Refuse a particle run whose agent-steps or memory exceed the budgets (before anything is allocated)."""
+    require_steps(f"{what}: {n_agents} agents x {steps:.6g} time steps", float(n_agents) * steps,
+                  "take fewer agents or a shorter horizon")
+    require_memory(f"{what}: {n_agents} agents x {snapshots} snapshots of {d} coordinates",
+                   run_bytes(n_agents, snapshots, d, per_agent) + extra_bytes, "take fewer agents or fewer snapshots")
 
 
 def space_code(space: Space) -> int:
@@ -625,8 +687,11 @@ def simulate(space: Space, x0, times, config: SDEConfig, target=None, streams: S
     if scheme == SCHEMES["exact"] and (not boxed or tgt.kind not in (KIND_CONSTANT, KIND_BALLS) or law != 0):
         raise ReproInputError("scheme 'exact' needs a box, a piecewise-constant target (uniform or balls) "
                               "and law 'diffusion'")
+    if boxed and target is not None:
+        require_normalized_target(tgt.source if tgt.source is not None else target, space)
     times = time_grid(times, "snapshot times", strict=False)
     steps = whole_steps(times, config.dt)
+    require_run_size("simulate", X.shape[0], float(steps[-1]), times.size, d)
     streams = streams or Streams(0, ("sde",))
     X = np.ascontiguousarray(X.copy())
     N = X.shape[0]
@@ -658,5 +723,6 @@ def simulate(space: Space, x0, times, config: SDEConfig, target=None, streams: S
                    "agent_steps": int(total * N), "target": tgt.name})
 
 
-__all__ = ["SDEConfig", "SDERun", "SCHEMES", "BOUNDARIES", "simulate", "step_box", "step_exact",
+__all__ = ["SDEConfig", "SDERun", "SCHEMES", "BOUNDARIES", "simulate", "target_mass", "require_normalized_target",
+           "require_run_size", "step_box", "step_exact",
            "displace", "space_code", "field_dot", "rodrigues", "rotate_point", "manifold_field_dot", "step_manifold"]

@@ -42,7 +42,7 @@ from ..sweep.runner import RunOptions, run_tasks
 from . import runs as R
 from .mode import NAMES, Mode
 from .registry import FIGURES, STUDY_FIGURES, TABLES
-from .studies import eps_study, k_study, numbers, plan
+from .studies import eps_study, k_study, numbers, plan, require_feasible_plan
 
 MANIFEST = "manifest.json"
 #: the stage times and task counts of the last run (they differ between runs; the manifest does not)
@@ -153,6 +153,7 @@ def reproduce(out: str | Path, mode: Mode | None = None, *, refresh_data: bool =
               progress: bool = False, command: str | None = None) -> dict[str, Any]:
     """Run (or resume) every Section V run, write figures, tables and the manifest; return the manifest."""
     mode = mode or Mode()
+    require_feasible_plan(mode)  # before the folder is made: nothing is written for a run that cannot finish
     out = require_output_dir(out)
     if refresh_data:
         data_dir = check_refresh(mode, data_dir, allow_dirty)

@@ -182,16 +182,40 @@ def eps_study(mode: Mode, runs: RunSource = cached_run) -> pd.DataFrame:
     return pd.concat(parts, ignore_index=True)
 
 
-def plan(mode: Mode) -> list[tuple[ExampleConfig, int]]:
-    """Every (configuration, seed) the figures, the numbers and the studies read, without repeats."""
-    wanted: list[tuple[ExampleConfig, int]] = []
-    for name in NAMES:
-        wanted += [(mode.config(name), s) for s in range(mode.figure_seeds(name))]
-    wanted += [(cfg, s) for cfg, n in number_settings(mode).values() for s in range(n)]
+def plan_settings(mode: Mode) -> list[tuple[ExampleConfig, int]]:
+    """(configuration, number of seeds) of everything the figures, the numbers and the studies read."""
+    settings = [(mode.config(name), mode.figure_seeds(name)) for name in NAMES]
+    settings += list(number_settings(mode).values())
     studies = study_settings(mode, "k", K_VALUES)
     for fixed in EPS_ESTIMATES.values():
         studies += study_settings(mode, "eps", EPS_VALUES, **fixed)
-    wanted += [(cfg, s) for _, cfg, n in studies for s in range(n)]
+    return settings + [(cfg, n) for _, cfg, n in studies]
+
+
+def require_feasible_plan(mode: Mode) -> int:
+    """The number of runs of a reproduction (before repeats are merged), refused at once, from the
+    declarations alone, when the runs are more than a sweep may hold (``repro.sweep.config.MAX_TASKS``),
+    their agent-steps together more than REPRO_MAX_STEPS, or one run cannot fit or finish
+    (``repro.examples.run.require_feasible``)."""
+    from ..errors import ReproInputError, require_steps
+    from ..examples.run import require_feasible
+    from ..sweep.config import MAX_TASKS
+
+    settings = plan_settings(mode)
+    runs = sum(n for _, n in settings)
+    if runs > MAX_TASKS:
+        raise ReproInputError(f"the reproduction in mode {mode.name} makes {runs} runs (--seeds = {mode.seeds}), above "
+                              f"the limit of {MAX_TASKS} tasks of a sweep; give fewer --seeds")
+    for cfg, _ in settings:
+        require_feasible(cfg)
+    work = sum(n * cfg.n_agents * cfg.horizon / cfg.dt for cfg, n in settings)
+    require_steps(f"the reproduction in mode {mode.name} ({runs} runs)", work, "give fewer --agents or --seeds")
+    return runs
+
+
+def plan(mode: Mode) -> list[tuple[ExampleConfig, int]]:
+    """Every (configuration, seed) the figures, the numbers and the studies read, without repeats."""
+    wanted = [(cfg, s) for cfg, n in plan_settings(mode) for s in range(n)]
     seen, out = set(), []
     for cfg, s in wanted:
         k = (json.dumps(cfg.to_dict(), sort_keys=True, default=str), s)

@@ -24,7 +24,16 @@ from math import ceil
 
 import numpy as np
 
-from ..errors import ReproInputError, as_float_array, require_choice, require_positive_scalar
+from ..errors import (
+    ReproInputError,
+    as_float_array,
+    require_choice,
+    require_memory,
+    require_positive_scalar,
+    require_steps,
+    require_time_steps,
+    require_unit_mass,
+)
 from ..grid.stepping import exp_step
 from ..timegrid import time_grid
 from .model import ClosedLoop
@@ -135,6 +144,20 @@ def solve(model: ClosedLoop, y1_0, y2_0, times, dt: float, scheme: str = "strang
     y1, y2 = _state(model, y1_0, y2_0)
     if y1.min() < 0 or y2.min() < 0:
         raise ReproInputError("initial densities y_1, y_2 must be nonnegative")
+    if model.unit_mass:  # the equilibrium (0, y^d) has mass 1, and the loop keeps the mass
+        require_unit_mass("the initial state y_1 + y_2", model.mass(y1, y2), rtol=1e-8, what="the grid")
+    # the steps of every record interval (the largest step <= dt that fits), counted before any is taken
+    nsteps = float(ts.size) + float(ts[-1]) / dt  # a Python float: inf, not an error, when it overflows
+    require_time_steps(f"solve: times up to {float(ts[-1]):g} with dt = {dt:g}", nsteps, "take a larger dt")
+    require_steps(
+        f"solve: times up to {float(ts[-1]):g} with dt = {dt:g} on {model.n} nodes",
+        nsteps * model.n,
+        "take a larger dt or a coarser grid",
+        unit="node-steps",
+    )
+    require_memory(
+        f"solve: {ts.size} records of the {model.n}-node state", 16.0 * ts.size * model.n, "record fewer times"
+    )
     out1, out2, now = [], [], 0.0
     for t in ts:
         span = float(t - now)

@@ -60,7 +60,7 @@ from functools import cached_property
 import numpy as np
 import sympy as sp
 
-from ..errors import ReproInputError, as_float_array, require_count
+from ..errors import ReproInputError, as_float_array, require_count, require_points, require_positive_scalar
 from .base import HypothesisStatus, Space
 from .boxes import HeisenbergBox
 
@@ -80,9 +80,28 @@ def reduce_mod_gamma(x: np.ndarray, scale: int | float = 1) -> np.ndarray:
     x3' = x3 + s a x2 - s b x1 (module docstring).  Exact for integer arrays; for floats the only
     rounding is that of x1 + s a (and a result that rounds up to s is put at 0, the same point of M
     to rounding).
+
+    Refused, with one line: a scale that is not a positive finite number (an integer for integer
+    points), points that are not (n, 3) finite reals, and points so far from the domain that the
+    reduction keeps fewer than :data:`REDUCE_BITS` bits of a coordinate (|x1| or |x2| s beyond
+    about 2^(52 - REDUCE_BITS) periods: x3 + s a x2 - s b x1 is then rounded to a multiple of more
+    than 2^-REDUCE_BITS periods, and at 2^52 periods, e.g. x = (1e17, 0.3, 0.2), to whole periods,
+    so x3 would come back as 0 whatever it was).
     """
-    x = np.atleast_2d(x)
+    x = require_points("points to reduce mod Gamma", x, 3, keep_integers=True)
+    if isinstance(scale, (bool, np.bool_)) or np.asarray(scale).dtype.kind not in "iuf":
+        raise ReproInputError(f"scale must be a positive number; got {scale!r}")
     s = scale
+    if np.issubdtype(x.dtype, np.integer):
+        if not isinstance(scale, (int, np.integer)) or scale < 1:
+            raise ReproInputError(f"scale must be a whole number >= 1 for integer points; got {scale!r}")
+        big = float(np.abs(x).max()) if x.size else 0.0
+        if (big + 2.0 * s) ** 2 * 4.0 >= 2.0**62:
+            raise ReproInputError(f"integer points up to {big:.3g} overflow int64 in the reduction mod Gamma "
+                                  f"(scale {s}); give points within 2^30 of the domain")
+    else:
+        s = require_positive_scalar("scale", scale)
+        _require_reducible(x, s)
     a = -np.floor_divide(x[:, 0], s)
     b = -np.floor_divide(x[:, 1], s)
     y1 = x[:, 0] + s * a
@@ -95,6 +114,33 @@ def reduce_mod_gamma(x: np.ndarray, scale: int | float = 1) -> np.ndarray:
     if np.issubdtype(x.dtype, np.floating):
         y3 = np.where(y3 >= s * s, 0.0, y3)
     return np.stack([y1, y2, y3], axis=1)
+
+
+#: the reduction mod Gamma must keep at least this many bits (about 3 digits) of every coordinate
+REDUCE_BITS = 10
+
+
+def _require_reducible(x: np.ndarray, s: float) -> None:
+    """Refuse float points whose reduction mod delta_s Gamma would keep fewer than REDUCE_BITS bits."""
+    if not x.size:
+        return
+    with np.errstate(over="ignore", invalid="ignore"):
+        a = np.abs(np.floor(x[:, 0] / s)) + 1.0
+        b = np.abs(np.floor(x[:, 1] / s)) + 1.0
+        # the sizes of the terms of x3' = x3 + s a x2 - s b x1 and of x1, x2 themselves
+        big3 = np.abs(x[:, 2]) + s * a * np.abs(x[:, 1]) + s * b * np.abs(x[:, 0])
+        lost = np.maximum(np.maximum(np.spacing(np.abs(x[:, 0])), np.spacing(np.abs(x[:, 1]))) / s,
+                          np.spacing(big3) / (s * s))
+    bad = ~(lost < 2.0 ** -REDUCE_BITS)
+    if bad.any():
+        k = int(np.argmax(bad))
+        why = ("x3 + s a x2 - s b x1 overflows" if not np.isfinite(big3[k]) else
+               f"x3 + s a x2 - s b x1 reaches {big3[k]:.3g}, where doubles are {np.spacing(big3[k]):.3g} apart, "
+               f"for the period {s * s:g} of x3")
+        point = tuple(float(v) for v in x[k])
+        raise ReproInputError(f"point {k} of the points to reduce mod Gamma, {point}, is too far from the domain: "
+                              f"its reduction would keep fewer than {REDUCE_BITS} bits of a coordinate ({why}); "
+                              "reduce the points while they are near the domain (every flow step does)")
 
 
 def sub_laplacian_eigenvalues(k: int) -> np.ndarray:

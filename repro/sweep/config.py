@@ -7,7 +7,7 @@ A CONFIG names a task and a grid of parameters and seeds::
     task = "linear-gap"          # a registered task (repro sweep --tasks lists them)
     replicates = 1               # seeds per grid point (replicate index 0..n-1), default 1
     seed = 0                     # root seed mixed into every task key, default 0
-    module = "my_tasks"          # optional: a module of your own that registers tasks
+    module = "my_tasks"          # optional: a registered module of your own that registers tasks
 
     [fixed]                      # parameters held fixed (optional)
     space = "euclidean"
@@ -18,8 +18,11 @@ A CONFIG names a task and a grid of parameters and seeds::
 
 The tasks are the Cartesian product of the grid lists (in the order written, the last one
 varying fastest) times the replicates.  Parameters not given take the task's defaults.
-Malformed files, unknown tasks or parameters, values of the wrong kind and empty grids are
-one-line :class:`ReproInputError`s.  A sweep of more than :data:`MAX_TASKS` tasks is refused
+Malformed files, unknown tasks or parameters, values of the wrong kind, empty grids, a module that
+is not a registered task module (``repro.sweep.tasks.allowed_modules``: the project's, or those
+listed in REPRO_TASK_MODULES by whoever runs the sweep) and grid points whose estimated memory or
+steps exceed the budgets (the task's ``budget``, checked for every grid point as the file is read)
+are one-line :class:`ReproInputError`s.  A sweep of more than :data:`MAX_TASKS` tasks is refused
 (from its size, before any task is listed) unless asked for (``repro sweep --yes``).
 """
 
@@ -33,7 +36,7 @@ from typing import Any
 
 from ..errors import ReproInputError, require_count
 from .keys import TaskSpec
-from .tasks import Task, get_task
+from .tasks import Task, get_task, require_registered_module
 
 SWEEP_KEYS = ("name", "task", "replicates", "seed", "module", "description")
 TOP_KEYS = ("sweep", "fixed", "grid")
@@ -164,6 +167,8 @@ def parse(data: dict[str, Any], source: str = "CONFIG", default_name: str = "swe
     replicates = require_count(f"{path}: [sweep] replicates", sweep.get("replicates", 1), 1)
     seed = require_count(f"{path}: [sweep] seed", sweep.get("seed", 0), 0)
     module = sweep.get("module")
+    if module is not None:
+        require_registered_module(module)
     t = get_task(sweep["task"], (module,) if module else ())
 
     fixed = {k: _scalar(f"{path}: [fixed] {k}", v) for k, v in _table(data, "fixed", path).items()}
@@ -196,8 +201,24 @@ def parse(data: dict[str, Any], source: str = "CONFIG", default_name: str = "swe
         if len(set(coerced)) != len(coerced):
             raise ReproInputError(f"{where}[grid] {k} repeats a value: {list(vals)}")
         grid_c.append((k, coerced))
+    _check_budget(t, dict(fixed_c), grid_c, where)
     return SweepConfig(name, t.name, fixed_c, tuple(grid_c), replicates, seed, module,
                        str(sweep.get("description", "")), str(source))
+
+
+def _check_budget(t: Task, fixed: dict[str, Any], grid: list[tuple[str, tuple[Any, ...]]], where: str) -> None:
+    """Run the task's ``budget`` on every grid point (up to MAX_TASKS of them: a larger grid is refused by
+    its size, or run with --yes, when each task still checks itself)."""
+    if t.budget is None:
+        return
+    names = [k for k, _ in grid]
+    for combo in itertools.islice(itertools.product(*(values for _, values in grid)), MAX_TASKS):
+        point = dict(zip(names, combo))
+        try:
+            t.budget(t.resolve({**fixed, **point}))
+        except ReproInputError as exc:
+            at = ", ".join(f"{k} = {v!r}" for k, v in point.items())
+            raise ReproInputError(f"{where}[grid] {at}: {exc}") from None
 
 
 def load(path: str | Path) -> SweepConfig:

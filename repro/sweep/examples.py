@@ -63,7 +63,14 @@ def example_config(params: dict):
     return cfg.with_(**changes)
 
 
-@task("section5-example", params=PARAMS, outputs=OUTPUTS, version="1", kernels=KERNELS)
+def example_budget(params: dict) -> None:
+    """Refuse a run whose agent-steps, time steps or memory exceed the budgets (``repro.examples.require_feasible``)."""
+    from ..examples.run import require_feasible
+
+    require_feasible(example_config(params))
+
+
+@task("section5-example", params=PARAMS, outputs=OUTPUTS, version="1", kernels=KERNELS, budget=example_budget)
 def section5_example(params: dict, seed: np.random.SeedSequence) -> dict[str, float]:
     """One run of a Section V example; figures at the end of the horizon."""
     from ..examples import run_example

@@ -19,7 +19,7 @@ import math
 
 import numpy as np
 
-from ..errors import ReproInputError
+from ..errors import ReproInputError, require_memory
 from ..feedback import LAWS, pair
 from ..grid.discretize import discretize
 from ..grid.graph import WeightedGraph
@@ -78,15 +78,37 @@ def gap_of(op: GeneratorA) -> float:
     return low_spectrum(op, k=2, method="dense" if op.graph.n <= DENSE_MAX else "lobpcg").gap
 
 
+#: peak bytes per node of a linear task: the grid, A_a^b and the gap's eigen-solve (LOBPCG with AMG: about
+#: 7 GB measured on the 4.2e6-node Brockett lattice at h = 1/64, 1.7 kB per node)
+TASK_BYTES_PER_NODE = 2048.0
+
+
+def grid_nodes(space: str, cells: int) -> float:
+    """The node count of ``box_grid(space, cells)``, from the parameters alone (nothing is built)."""
+    L = get_space(space).lengths
+    if space == "heisenberg":  # (L1 / h) (L2 / h) columns of about L3 / h^2 nodes, h = 1 / cells
+        return float(L[0] * cells) * float(L[1] * cells) * (float(L[2]) * float(cells) ** 2 + 1.0)
+    return float(cells) ** len(L)
+
+
+def linear_budget(params: dict) -> None:
+    """Refuse a grid whose build and eigen-solve would exceed the memory budget (before anything is built)."""
+    nodes = grid_nodes(params["space"], params["cells"])
+    require_memory(f"cells = {params['cells']} on the {params['space']} box ({nodes:.3g} nodes: the grid, A_a^b "
+                   "and the gap's eigen-solve)", nodes * TASK_BYTES_PER_NODE, "take fewer cells")
+
+
 def linear_operator(params: dict) -> tuple[GeneratorA, np.ndarray]:
     """A_a^b for the task's target and law, and the target node values y^d."""
+    linear_budget(params)
     g = box_grid(params["space"], params["cells"])
     yd = box_target(params["space"], g, params["delta"])
     fb = pair(params["law"], yd)
     return assemble(g, fb.a, fb.b), yd
 
 
-@task("linear-gap", params=PARAMS, outputs=("gap", "nodes", "rate", "target_ratio"), version="1", kernels=("grid",))
+@task("linear-gap", params=PARAMS, outputs=("gap", "nodes", "rate", "target_ratio"), version="1", kernels=("grid",),
+      budget=linear_budget)
 def linear_gap(params: dict, seed: np.random.SeedSequence) -> dict[str, float]:
     """Spectral gap lambda_1 of A_a^b for the floored Brockett target under a feedback law (thm:stablin).
 
@@ -101,7 +123,7 @@ def linear_gap(params: dict, seed: np.random.SeedSequence) -> dict[str, float]:
 
 @task("linear-decay", params={**PARAMS, "T": Param(float, 0.05, "final time", positive=True)},
       outputs=("l1_0", "l1_T", "l2a_0", "l2a_T", "gap", "log_margin", "mass_defect", "min_density"), version="1",
-      kernels=("grid",))
+      kernels=("grid",), budget=linear_budget)
 def linear_decay(params: dict, seed: np.random.SeedSequence) -> dict[str, float]:
     """Distance to the target at time T from a random initial density drawn with the task's seed (thm:stablin).
 

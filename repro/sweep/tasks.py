@@ -31,12 +31,21 @@ the sweep reports it in one line.  Bump ``version`` when the function's results 
 version is part of the task key, so cached results of the old code are not reused.
 
 Modules that register tasks are listed in :data:`TASK_MODULES` (the project's own) and are
-imported by :func:`load_all`.
+imported by :func:`load_all`.  A sweep config may name only a module of that registry, or one the
+user running the sweep lists in the environment variable ``REPRO_TASK_MODULES`` (comma-separated):
+a config file is data, and naming a module in it must not run arbitrary code (``module = "this"``
+would import any module on the path).
+
+``budget=`` (optional) is a function ``budget(params)`` that estimates the task's memory and
+steps from its parameters alone and raises :class:`repro.errors.ReproInputError` (one line naming
+the parameter and the estimate) for a combination that cannot fit or finish; the sweep calls it
+for every grid point when the config is read, before any task runs.
 """
 
 from __future__ import annotations
 
 import importlib
+import os
 from dataclasses import dataclass, field
 from typing import Any, Callable, Mapping
 
@@ -45,6 +54,8 @@ from ..registry import Registry
 
 #: modules of the project that register tasks; add yours here (imported by ``load_all``)
 TASK_MODULES: list[str] = ["repro.sweep.linear", "repro.sweep.examples"]
+#: environment variable listing further task modules (comma-separated) a sweep config may name
+TASK_MODULES_VARIABLE = "REPRO_TASK_MODULES"
 
 KINDS = (bool, int, float, str)
 
@@ -121,6 +132,8 @@ class Task:
     artifact: bool = False
     #: the kernel groups of ``repro.precompile`` it calls (workers compile them before the tasks start)
     kernels: tuple[str, ...] = ()
+    #: ``budget(params)`` refuses (ReproInputError) parameters whose memory or steps exceed the budgets
+    budget: Callable[[dict[str, Any]], None] | None = None
 
     def resolve(self, given: Mapping[str, Any], where: str = "") -> dict[str, Any]:
         """Every declared parameter: ``given`` values validated, the rest from the defaults."""
@@ -143,14 +156,16 @@ TASKS: Registry[Task] = Registry("task")
 
 
 def task(name: str, *, params: Mapping[str, Param | Any], outputs: tuple[str, ...] | None = None,
-         version: str = "1", description: str | None = None, artifact: bool = False, kernels: tuple[str, ...] = ()):
+         version: str = "1", description: str | None = None, artifact: bool = False, kernels: tuple[str, ...] = (),
+         budget: Callable[[dict[str, Any]], None] | None = None):
     """Register ``fn(params, seed) -> dict[str, float]`` as the sweepable task ``name``.
 
     ``params`` maps each parameter to a :class:`Param`, or to a plain default value (its kind
     is then the value's type).  ``outputs`` (optional) are the names every call returns.
     ``artifact=True``: the function returns ``{"outputs": dict[str, float], "artifact": bytes}``
     and the cache keeps the bytes beside the record (``tasks/<key>.npz``).  ``kernels`` names the
-    kernel groups of ``repro.precompile`` the task calls.
+    kernel groups of ``repro.precompile`` the task calls.  ``budget(params)`` (optional) refuses a parameter
+    set whose estimated memory or steps exceed the budgets (module docstring).
     """
 
     def deco(fn: Callable[[dict[str, Any], Any], Mapping[str, float]]):
@@ -162,11 +177,27 @@ def task(name: str, *, params: Mapping[str, Param | Any], outputs: tuple[str, ..
             raise ValueError(f"task {name!r}: outputs {clash} clash with the table's parameter columns")
         doc = description if description is not None else (fn.__doc__ or "").strip().split("\n\n")[0]
         TASKS.add(name, Task(name, fn, declared, tuple(outputs) if outputs is not None else None, str(version),
-                             " ".join(doc.split()), fn.__module__, artifact, tuple(kernels)),
+                             " ".join(doc.split()), fn.__module__, artifact, tuple(kernels), budget),
                   same=lambda old, new: old.fn is new.fn)
         return fn
 
     return deco
+
+
+def allowed_modules() -> list[str]:
+    """The task modules a sweep may import: :data:`TASK_MODULES` and those listed in REPRO_TASK_MODULES."""
+    extra = [m.strip() for m in os.environ.get(TASK_MODULES_VARIABLE, "").split(",") if m.strip()]
+    return list(dict.fromkeys([*TASK_MODULES, *extra]))
+
+
+def require_registered_module(module: str) -> str:
+    """``module`` if a sweep config may name it (:func:`allowed_modules`), else one line saying how to allow it."""
+    if not isinstance(module, str) or module not in allowed_modules():
+        raise ReproInputError(f"task module {module!r} is not a registered task module (registered: "
+                              f"{', '.join(allowed_modules())}); a config may name only those: add yours to "
+                              f"repro.sweep.tasks.TASK_MODULES, or list it in the environment variable "
+                              f"{TASK_MODULES_VARIABLE} of the process that runs the sweep")
+    return module
 
 
 def import_module(module: str) -> None:
