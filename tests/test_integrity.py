@@ -205,7 +205,8 @@ def test_repro_provenance_shows_the_sha256(tmp_path):
 def test_repro_verify_passes_on_the_reference_data():
     r = cli("verify", "data")
     assert r.returncode == 0, r.stdout + r.stderr
-    assert r.stdout.strip().splitlines()[-1].startswith(f"{len(list(DATA.glob('*.csv')))} files verified, 0 problems")
+    tables = [p for p in DATA.iterdir() if p.suffix in (".csv", ".json") and not p.name.endswith(".provenance.json")]
+    assert r.stdout.strip().splitlines()[-1].startswith(f"{len(tables)} files verified, 0 problems")
 
 
 def test_no_reference_table_was_made_from_a_modified_tree():
