@@ -183,7 +183,9 @@ def test_the_lattice_lambda_1_and_the_fem_converge_to_the_same_value_for_a_b_one
 
 @pytest.mark.slow
 def test_the_lattice_lambda_1_and_the_fem_meet_for_the_cosine_pair():
-    """The same for the diffusion law of the cosine target (lattice levels up to 1/32)."""
+    """The same for the diffusion law of the cosine target (lattice levels up to 1/32: 0.08839 +- 0.00078
+    against 0.088822 +- 0.000049).  They meet, but with the lattice's wide band at these levels; the
+    pair a = b = 1 also met at 1/32 and parted only with the level 1/64."""
     ok, why = _meet("cosine")
     assert ok, why
 
