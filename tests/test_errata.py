@@ -116,3 +116,119 @@ def test_the_spectrum_erratum_and_the_asmp1_audit_compute_their_evidence():
     out = entry.evidence()
     assert out["statuses"]["asmp1(1)"].startswith("violated")
     assert out["edge modes on [0,100]^3: bounded (max R_k / min R_k)"] < 1 + 1e-9
+
+
+# --- the texts are rendered from the evidence ---------------------------------------------------
+
+_OPEN, _CLOSE = "\x00", "\x01"
+
+
+def _unexplained_numbers(template, values, literals, evidence):
+    """The numbers of the rendered text that neither a placeholder produced nor ``literals`` explain."""
+    from repro.errata import literal_numbers, placeholders, render_template
+
+    assert set(placeholders(template)) <= set(values), "a placeholder without a declared value"
+    marked = render_template(template, values, evidence, wrap=(_OPEN, _CLOSE))
+    bare = re.sub(f"{_OPEN}[^{_CLOSE}]*{_CLOSE}", " ", marked)
+    unused = [lit for lit in literals if lit not in marked]
+    assert not unused, f"literals declared but not in the text: {unused}"
+    assert not set(values) - set(placeholders(template)), "values declared but not used by the template"
+    return literal_numbers(bare, literals)
+
+
+@pytest.fixture(scope="module")
+def errata_evidence():
+    return {k: e.computed() for k, e in load_errata().items()}
+
+
+@pytest.mark.parametrize("eid", sorted(load_errata()))
+def test_every_number_of_a_finding_comes_from_its_evidence(eid, errata_evidence):
+    """Each finding renders with its evidence, every placeholder resolves, and no number remains
+    that is not filled from the evidence or declared literal (with a reason) by the entry."""
+    e = load_errata()[eid]
+    ev = errata_evidence[eid]
+    assert _unexplained_numbers(e.template, e.values, e.literals, ev) == []
+    assert all(isinstance(r, str) and r for r in e.literals.values())
+    assert e.render(ev) == e.finding  # the property renders the same text
+    assert not re.search(r"\{(%s)(:[^{}]*)?\}" % "|".join(map(re.escape, e.values)), e.render(ev)) if e.values else True
+
+
+@pytest.fixture(scope="module")
+def audit_evidence():
+    from repro.audit import AUDIT
+
+    return [a.evidence() for a in AUDIT]
+
+
+def test_every_number_of_the_audit_comes_from_its_evidence(audit_evidence):
+    from repro.audit import AUDIT
+
+    for a, ev in zip(AUDIT, audit_evidence):
+        assert _unexplained_numbers(a.template, a.values, a.literals, ev) == [], a.hypothesis
+
+
+def test_a_hard_coded_number_is_caught_and_a_placeholder_follows_the_evidence():
+    """The check fails for a number typed into the text, and a rendered text changes with its evidence."""
+    from repro.errata import Erratum
+
+    e = Erratum("x", "l.1", "t", "c", "the mean is {m:.1f}, not 955", lambda: {"mean": 956.3}, values={"m": "mean"})
+    assert _unexplained_numbers(e.template, e.values, e.literals, e.evidence()) == ["955"]
+    assert e.render({"mean": 41.8}) == "the mean is 41.8, not 955"
+    with pytest.raises(KeyError):
+        Erratum("y", "l.1", "t", "c", "{undeclared:g}", dict).render({})
+
+
+def test_the_stale_section5_numbers_are_now_those_of_the_tables(errata_evidence):
+    """E-40-moving, E-62-moving and E-L1-comparison state the reference tables' means and sds."""
+    from repro import provenance
+    from repro.errata.section5 import reference_numbers
+
+    runs = provenance.read_csv(reference_numbers()).set_index("setting")
+    E = load_errata()
+    forty = E["E-40-moving"].render(errata_evidence["E-40-moving"])
+    for k in ("brockett-interacting: as stated (probability densities in the rates)",
+              "brockett-interacting: densities in agents per unit volume, D = 20"):
+        assert f"{runs.moving_mean[k]:.1f} +- {runs.moving_sd[k]:.1f}" in forty
+    sixty = E["E-62-moving"].render(errata_evidence["E-62-moving"])
+    assert f"{runs.moving_mean['sphere-interacting']:.1f} +- {runs.moving_sd['sphere-interacting']:.1f}" in sixty
+    l1 = E["E-L1-comparison"].render(errata_evidence["E-L1-comparison"])
+    for k in ("brockett-interacting: densities in agents per unit volume, D = 20",
+              "brockett at the interacting example's N", "brockett at the paper's N"):
+        assert f"{runs.l1_mean[k]:.3f}" in l1
+
+
+def test_the_asmp2_sign_evidence_is_the_symmetric_pencil_spectrum(errata_evidence):
+    """E-asmp2-sign: its extreme eigenvalues are those of W^-1/2 L W^-1/2 and its PSD flag follows them."""
+    import scipy.sparse as sps
+    import scipy.sparse.linalg as spla
+
+    from repro.errata.section3 import _small_operator
+    from repro.grid.operator import assemble
+
+    ev = errata_evidence["E-asmp2-sign"]
+    g, _, _ = _small_operator()
+    L, w = assemble(g).pencil()
+    S = sps.diags(w**-0.5) @ L @ sps.diags(w**-0.5)
+    top = spla.eigsh(S, k=1, which="LA", return_eigenvectors=False)[0]
+    assert ev["largest eigenvalue of A_1^1 (= sum X_i^* X_i >= 0)"] == pytest.approx(top, rel=1e-8)
+    tol = ev["rounding tolerance (1e-10 max |lambda|)"]
+    assert ev["A_1^1 is positive semidefinite"] is (ev["smallest eigenvalue of A_1^1"] >= -tol)
+    two = errata_evidence["E-A-two-uses"]
+    assert two["they are opposite"] and two["A_1^1 form positive"]
+
+
+def test_textual_slips_quote_the_paper_and_say_so(errata_evidence):
+    from repro.errata import TEXTUAL_SLIP
+
+    for eid in ("E-epsdel", "E-domain-wording", "E-labels-so3", "E-WH1a-index", "E-radius"):
+        ev = errata_evidence[eid]
+        assert ev["kind"] == TEXTUAL_SLIP and ev["quoted text"], eid
+    assert errata_evidence["E-labels-so3"]["labels used twice"] == ["eq:genma"]
+    ev = errata_evidence["E-WH1a-index"]
+    assert ev["n (its dimension)"] > ev["m (control fields of the Brockett space)"]
+
+
+def test_the_euclidean_box_asmp2_1_follows_its_own_evidence():
+    """The box's corners are not C^{1,1}, so asmp2(1) is 'violated', as its evidence says."""
+    (h,) = [h for h in get_space("euclidean").hypotheses() if h.name == "asmp2(1)"]
+    assert h.status == "violated" and "not C^{1,1}" in h.evidence

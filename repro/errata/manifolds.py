@@ -75,10 +75,17 @@ def s2_underactuated() -> dict:
 
 @erratum("s2-target-empty", location="l.1157, S^2 example target", title="The S^2 target read literally is empty",
          claim="y^d(x) = c if x_i^2 >= 0.75 for i in {1, 2, 3}, 0 otherwise.",
-         finding="For all i the condition needs |x|^2 >= 2.25 > 1: no point of S^2 meets it, and no c normalizes "
-                 "y^d. Read as 'for some i' it is six disjoint caps of angular radius 30 degrees around +-e_i "
-                 "(|x_i| >= sqrt(3)/2), covering 40.2% of the sphere; c = 1/(6 * 2 pi (1 - sqrt3/2)) = 0.198 for the "
-                 "area and 2.488 for the normalized area.")
+         finding="For all i the condition needs |x|^2 >= {need:g} > 1 (min_i x_i^2 is at most {maxmin:.4g} on "
+                 "S^2): no point of S^2 meets it ({literal} of {n:,} uniform points do), and no c normalizes y^d. Read "
+                 "as 'for some i' it is six disjoint caps of angular radius {deg:g} degrees around +-e_i (|x_i| >= "
+                 "sqrt(3)/2), covering {pct:.1f}% of the sphere; c = 1/(6 * 2 pi (1 - sqrt3/2)) = {c:.3f} for the "
+                 "area and {cn:.3f} for the normalized area.",
+         values={"need": "3 x 0.75 (the literal condition summed over i)",
+                 "maxmin": "max over S^2 of min_i x_i^2 (numerical maximization)",
+                 "literal": "uniform points meeting 'for all i'", "n": "uniform points",
+                 "deg": "cap angular radius (deg), arccos(sqrt(0.75))",
+                 "pct": lambda ev: 100 * ev["fraction from the cap areas"], "c": "c for area",
+                 "cn": "c for normalized area"})
 def s2_target_empty() -> dict:
     pts = Sphere().sample_uniform(_rng(6), 200_000)
     literal = np.all(pts**2 >= 0.75, axis=1)
@@ -87,8 +94,19 @@ def s2_target_empty() -> dict:
     total = 6 * cap_area(np.pi / 6)
     C = np.asarray(caps.centers)
     ang = np.degrees(np.arccos(np.clip(np.abs(C @ C.T)[~np.eye(6, dtype=bool) & (np.abs(C @ C.T) < 0.5)], -1, 1)))
-    return {"max over S^2 of min_i x_i^2 (attained at (1,1,1)/sqrt3)": 1 / 3,
-            "uniform points meeting 'for all i' (of 200000)": int(literal.sum()),
+    from scipy.optimize import minimize
+
+    def neg_min(v):
+        x = v / np.linalg.norm(v)
+        return -float(np.min(x**2))
+
+    best = max(-minimize(neg_min, x0, method="Nelder-Mead", options={"xatol": 1e-10, "fatol": 1e-14}).fun
+               for x0 in _rng(11).standard_normal((8, 3)))
+    return {"3 x 0.75 (the literal condition summed over i)": 3 * 0.75,
+            "max over S^2 of min_i x_i^2 (numerical maximization)": float(max(best, -neg_min(pts[np.argmax(
+                np.min(pts**2, axis=1))]))),
+            "cap angular radius (deg), arccos(sqrt(0.75))": float(np.degrees(np.arccos(np.sqrt(0.75)))),
+            "uniform points": len(pts), "uniform points meeting 'for all i'": int(literal.sum()),
             "fraction meeting 'for some i' (Monte Carlo)": float(some.mean()),
             "fraction from the cap areas": total / (4 * np.pi),
             "cap area (each)": cap_area(np.pi / 6), "six caps": total,
@@ -136,15 +154,20 @@ def so3_constant_c() -> dict:
 
 @erratum("so3-target-zeros", location="l.973, SO(3) example", title="The SO(3) target vanishes on a set",
          claim="y^d(A) = c (A11^2 + A22^2 + A33^2) is a target for the laws of Section III.",
-         finding="A_ii = cos t + (1 - cos t) k_i^2 for the rotation by t about k, so y^d = 0 at t = 120 deg about "
-                 "(+-1, +-1, +-1)/sqrt3 (eight rotations): y^d is not bounded below by a positive constant, as "
-                 "thm:stablin and the laws u_i = X_i f / f, v_i = 1/f require (a = 1/y^d is unbounded).")
+         finding="A_ii = cos t + (1 - cos t) k_i^2 for the rotation by t about k, so y^d = 0 at t = {deg:g} deg "
+                 "about (+-1, +-1, +-1)/sqrt3 (eight rotations; computed there: max |y^d| = {at:.1e}): y^d is not "
+                 "bounded below by a positive constant, as thm:stablin and the laws u_i = X_i f / f, v_i = 1/f "
+                 "require (a = 1/y^d is unbounded).",
+         values={"deg": "rotation angle (deg) solving 1 + 2 cos t = 0", "at": "y^d at the 8 rotations"})
 def so3_target_zeros() -> dict:
     axes = np.array([[a, b, c] for a in (1, -1) for b in (1, -1) for c in (1, -1)]) / np.sqrt(3)
-    R = rotation(axes * (2 * np.pi / 3))
+    # along k = (+-1, +-1, +-1)/sqrt3, sum_i A_ii = 3 cos t + (1 - cos t) = 1 + 2 cos t vanishes at cos t = -1/2
+    t = float(np.arccos(-0.5))
+    R = rotation(axes * t)
     vals = paper_target(flatten(R))
     pts = SO3().sample_uniform(_rng(8), 100_000)
-    return {"y^d at the 8 rotations": float(np.abs(vals).max()),
+    return {"rotation angle (deg) solving 1 + 2 cos t = 0": float(np.degrees(t)),
+            "y^d at the 8 rotations": float(np.abs(vals).max()),
             "min of y^d over 100000 Haar samples": float(paper_target(pts).min()),
             "max of y^d (attained at the identity)": float(paper_target(flatten(np.eye(3)))[0])}
 
@@ -154,6 +177,7 @@ def so3_target_zeros() -> dict:
          finding="y^d_j(n) = (1 + 3 n_j^2)/2 for normalized area (given A e_j = n, A_jj = n_j and the other columns "
                  "are uniform on the circle of n^perp, so E[A_ii^2] = (1 - n_i^2)/2). Confirmed by fibre quadrature "
                  "and by Monte Carlo (rejection sampling of y^d, Kolmogorov-Smirnov on n_j, alpha = 0.001 each).",
+         literals={"alpha = 0.001": "the significance level chosen for the tests (a parameter)"},
          status="fine")
 def so3_marginals() -> dict:
     from scipy.stats import kstest

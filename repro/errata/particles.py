@@ -31,8 +31,13 @@ def _streams(tag: str) -> Streams:
                  "the uniform law is stationary under conormal reflection and is not under normal reflection.  The normal "
                  "mirror at x1 = const drops the x3-shift -2 W_1 x2 of the conormal one (at x2 = const the shift "
                  "2 W_2 x1), so every reflection there moves agents vertically with the wrong sign: the stationary law "
-                 "is sheared, x3 correlates with x2 - x1, and a 4^3 histogram ranges from about 0.1 to 2 times uniform "
-                 "(numbers below); its x1- and x3-marginals alone look uniform.")
+                 "is sheared, x3 correlates with x2 - x1, and a 4^3 histogram ranges from {hmin:.2g} to {hmax:.2g} "
+                 "times uniform (against {cmin:.2g} to {cmax:.2g} under conormal reflection, N = {N:,}); its x1- and "
+                 "x3-marginals alone look uniform.",
+         values={"hmin": ("normal", "4^3 histogram / uniform: min, max", 0),
+                 "hmax": ("normal", "4^3 histogram / uniform: min, max", 1),
+                 "cmin": ("conormal", "4^3 histogram / uniform: min, max", 0),
+                 "cmax": ("conormal", "4^3 histogram / uniform: min, max", 1), "N": "N"})
 def conormal_reflection() -> dict:
     space = get_space("heisenberg")
     st = _streams("reflection")
@@ -94,18 +99,36 @@ def ito_stratonovich() -> dict:
     return out
 
 
+_OWN = "own term (Brockett, N_p = 1000)"
+_KDE_TIMES = (0.6, 1.2, 2.4)
+_KDE_RUNS = "S^2 runs (N = 1000, eps = 0.3, k = 2000 |S^2| / 4 pi, T = 2.4)"
+
+
+def _last(ev: dict, name: str) -> float:
+    return ev[_KDE_RUNS][name]["moving fraction at t = 0.6, 1.2, 2.4"][-1]
+
+
 @erratum("particles-kde-agents", location="l.1036-1043 (eq. kern) against l.407 (K_i(y) = F_i(y_2))",
          title="Which agents the kernel estimate sums over, and the agent's own term",
          claim="The agents use rho~ = c(eps) (1/N_p) sum_{i=1}^{N_p} K_eps(x, x_i(t)), a sum over all agents, in "
                "q_i = r_i(rho~ - y^d).",
          finding="The analysed feedback is K_i(y) = F_i(y_2): the density of the stopped agents.  Summing over all agents "
                  "estimates y_1 + y_2 instead, so moving agents keep others from stopping: in the S^2 example below, "
-                 "with the own term counted as well, about half of the agents are still moving at T = 2.4 against a "
-                 "few percent for the stopped-agent estimate.  The literal sum also counts the agent itself: a stopped "
-                 "agent always sees c(eps) e^{-1} / N_p.  With the Section V Brockett values (N_p = 1000, y^d = c in the "
-                 "balls) that own term is 0.44 y^d at eps = 5 and about 5.5e4 times y^d at eps = 0.1, so at "
-                 "eps = 0.1 every stopped agent restarts at once: this alone explains 'eps = 0.1 did not converge'.  "
-                 "The package's default is the stopped agents without the own term; both literal readings are options.")
+                 "with the own term counted as well, about half of the agents ({lit:.1%}) are still moving at T = "
+                 "{T:g} against a few percent for the stopped-agent estimate ({a:.1%} without, {b:.1%} with the own "
+                 "term).  The literal sum also counts the agent itself: a stopped agent always sees c(eps) e^{{-1}} / "
+                 "N_p.  With the Section V Brockett values (N_p = 1000, y^d = c in the balls) that own term is "
+                 "{r5:.2f} y^d at eps = 5 and about {r01} times y^d at eps = 0.1, so at eps = 0.1 every stopped agent "
+                 "restarts at once: this alone explains 'eps = 0.1 did not converge'.  "
+                 "The package's default is the stopped agents without the own term; both literal readings are options.",
+         values={"lit": lambda ev: _last(ev, "all agents, own term counted (literal eq. kern)"),
+                 "a": lambda ev: _last(ev, "stopped agents, own term left out (default)"),
+                 "b": lambda ev: _last(ev, "stopped agents, own term counted"),
+                 "T": lambda ev: _KDE_TIMES[-1],
+                 "r5": (_OWN, "eps = 5.0", "ratio to y^d in the balls"),
+                 "r01": lambda ev: f"{ev[_OWN]['eps = 0.1']['ratio to y^d in the balls']:.1e}".replace("e+0", "e")},
+         literals={"N_p = 1000": "the paper's number of agents (a parameter)",
+                   "eps = 5": "the paper's kernel width", "eps = 0.1": "the paper's kernel width"})
 def kde_agents() -> dict:
     yd = brockett_balls(floor=0.0)
     Np = 1000
@@ -124,10 +147,9 @@ def kde_agents() -> dict:
                        ("all agents, own term counted (literal eq. kern)", {"density_from": "all", "self_count": True})):
         k = 2000.0 * space.volume / (4.0 * np.pi)  # k max y^d dt = 0.48 for either normalization of the area
         cfg = HybridConfig(dt=2e-3, eps=0.3, r1=PaperLinear("left", k=k), r2=PaperLinear("right", k=k), **opts)
-        run = simulate_hybrid(space, target, x0, np.ones(N, bool), (0.6, 1.2, 2.4), cfg, _streams("kde").child(name))
+        run = simulate_hybrid(space, target, x0, np.ones(N, bool), _KDE_TIMES, cfg, _streams("kde").child(name))
         runs[name] = {"moving fraction at t = 0.6, 1.2, 2.4": [float(m.mean()) for m in run.moving],
                       "L1 of the state to (0, y^d) at T": l1_distance(cells.counts(run.stopped_positions()), p, N),
                       "restarts / stops": float(run.switches[:, 1].sum() / max(run.switches[:, 0].sum(), 1))}
-    return {"own term (Brockett, N_p = 1000)": own, "y^d in the balls (no floor)": yd.c,
-            "S^2 runs (N = 1000, eps = 0.3, k = 2000 |S^2| / 4 pi, T = 2.4)": runs,
+    return {_OWN: own, "y^d in the balls (no floor)": yd.c, _KDE_RUNS: runs,
             "L1 floor (N i.i.d. draws)": sampling_floor(p / p.sum(), N).mean}

@@ -5,10 +5,11 @@ from __future__ import annotations
 import json
 
 import numpy as np
+import scipy.linalg as sla
 import scipy.sparse.linalg as spla
 import sympy as sp
 
-from . import erratum
+from . import erratum, quotation
 
 
 def _small_operator():
@@ -76,55 +77,107 @@ def g_vs_f() -> dict:
 
 @erratum("E-WH1a-index", location="l.146", title="The WH^1_a norm sums to n instead of m",
          claim="||f||_{WH^1_a} = (||f||^2 + sum_{i=1}^n ||X_i(a f)||^2)^{1/2}.",
-         finding="There are m control fields X_1..X_m; the sum runs to m. Also the norm as written uses ||f||_2, not "
-                 "||f||_a, which is equivalent for a bounded above and below.")
+         finding="There are m control fields X_1..X_m; the sum runs to m (for the Brockett fields m = {m} and "
+                 "n = {n}, so the sum to n needs fields X_{{m+1}}..X_n that do not exist). Also the norm as written "
+                 "uses ||f||_2, not ||f||_a, which is equivalent for a bounded above and below.",
+         values={"m": "m (control fields of the Brockett space)", "n": "n (its dimension)"})
 def wh1a_index() -> dict:
-    return {"fields (Brockett)": 2, "dimension n": 3, "X_3 undefined in the Brockett example": True}
+    from ..spaces import get_space
+
+    box = get_space("heisenberg")
+    m, n = len(box.symbolic_fields()), len(box.coords)
+    return {**quotation(_WH1A_TEXT), "m (control fields of the Brockett space)": m, "n (its dimension)": n,
+            "the sum to n names fields that do not exist": n > m}
+
+
+_WH1A_TEXT = r"""\|f\|_{WH^1_a} = \Big( \|f\|^2_{2} + \sum_{i=1}^n ..."""
 
 
 @erratum("E-radius", location="l.125, l.144", title="The radius r(Omega) is a sup over M and d is 'a map on Omega'",
          claim="r(Omega) = sup{d(x, y); x, y in M} and d : Omega -> R_{>=0}.",
-         finding="d is a map Omega x Omega -> R_{>=0}, and the radius of Omega is the sup over x, y in Omega (over M "
-                 "it is the diameter of M, infinite for M = R^n). On the grids the graph diameter is finite.")
+         finding="d is a map Omega x Omega -> R_{{>=0}}, and the radius of Omega is the sup over x, y in Omega (over "
+                 "M it is the diameter of M, infinite for M = R^n). For the Brockett fields on M = R^3 the (x1, x2) "
+                 "components of X_1, X_2 are e_1, e_2 ({proj}), so every horizontal curve is at least as long as its "
+                 "(x1, x2) shadow and d(0, (R, 0, 0)) >= R: at R = {R:g} the bound is {bound:g}, and the sup over M is "
+                 "infinite. Over the box Omega = [0,1]^2 x [0,1/4] it is finite: horizontal lattice paths (h = "
+                 "{h:.3g}) join every node to three reference nodes within about {length:.3g} (hops x h).",
+         values={"proj": lambda ev: "checked symbolically" if ev["(x1, x2) components of X_1, X_2 are e_1, e_2"]
+                 else "NOT the case", "R": "R", "bound": "d(0, (R, 0, 0)) >= (lower bound)",
+                 "h": "lattice spacing h", "length": "longest lattice path to the reference nodes (hops x h)"})
 def radius() -> dict:
     from scipy.sparse.csgraph import shortest_path
 
     from ..grid.builders import heisenberg_lattice
-    from ..spaces import get_space
+    from ..spaces import HeisenbergBox, get_space
 
-    g = heisenberg_lattice(get_space("heisenberg"), 1 / 8)
+    whole = HeisenbergBox(hi=(1e3, 1e3, 1e3))
+    proj = all(sp.simplify(X[0] - (1 if i == 0 else 0)) == 0 and sp.simplify(X[1] - (1 if i == 1 else 0)) == 0
+               for i, X in enumerate(whole.symbolic_fields()))
+    R = 1e3
+    h = 1 / 8
+    g = heisenberg_lattice(get_space("heisenberg"), h)
     d = shortest_path(g.C, directed=False, unweighted=True, indices=[0, g.n // 2, g.n - 1])
-    return {"graph diameter lower bound (hops) on the Brockett lattice h=1/8": float(d.max()),
-            "all finite": bool(np.all(np.isfinite(d)))}
+    return {**quotation(r"r (\Omega)= {\rm sup} \lbrace d(\x,\y); \x,\y \in M  \rbrace"),
+            "(x1, x2) components of X_1, X_2 are e_1, e_2": bool(proj), "R": R,
+            "d(0, (R, 0, 0)) >= (lower bound)": float(np.hypot(R, 0.0)) if proj else float("nan"),
+            "lattice spacing h": h, "longest lattice path to the reference nodes (hops x h)": float(d.max()) * h,
+            "all lattice nodes reached": bool(np.all(np.isfinite(d)))}
 
 
 @erratum("E-asmp2-sign", location="l.391, asmp2(2)", title="Sign of the operator in Assumption 2(2)",
          claim="-A = sum_i X_i^* X_i (and -A = Delta in case 1).",
          finding="With X_i^* = -X_i, sum X_i^* X_i = -sum X_i^2 is nonnegative, so the consistent statement is "
                  "A = sum X_i^* X_i (= A_1^1 >= 0), matching case 1 only as -A = Delta = sum X_i^2. As written, "
-                 "case 2 has the opposite sign of case 1.")
+                 "case 2 has the opposite sign of case 1. On the Brockett lattice ({n} nodes) the spectrum of A_1^1 "
+                 "(the symmetric pencil L psi = lambda W psi) runs from {lo:.1e} (zero up to rounding: the constants) "
+                 "to {hi:.4g}, {psd}.",
+         values={"n": "nodes", "lo": "smallest eigenvalue of A_1^1",
+                 "hi": "largest eigenvalue of A_1^1 (= sum X_i^* X_i >= 0)",
+                 "psd": lambda ev: "positive semidefinite" if ev["A_1^1 is positive semidefinite"]
+                 else "NOT positive semidefinite"})
 def asmp2_sign() -> dict:
     g, _, _ = _small_operator()
     from ..grid.operator import assemble
 
-    A = assemble(g).matrix
-    lam = spla.eigsh(A, k=1, which="LA", return_eigenvectors=False)[0]
-    return {"largest eigenvalue of A_1^1 (= sum X_i^* X_i >= 0)": float(lam),
-            "A_1^1 is positive semidefinite": True}
+    L, w = assemble(g).pencil()  # A = W^-1 L (a = 1): self-adjoint in <.,.>_W, so the pencil (L, W) is symmetric
+    lam = sla.eigh(L.toarray(), np.diag(w), eigvals_only=True)
+    tol = 1e-10 * float(np.abs(lam).max())
+    return {"nodes": g.n, "smallest eigenvalue of A_1^1": float(lam.min()),
+            "largest eigenvalue of A_1^1 (= sum X_i^* X_i >= 0)": float(lam.max()),
+            "rounding tolerance (1e-10 max |lambda|)": tol,
+            "A_1^1 is positive semidefinite": bool(lam.min() >= -tol)}
 
 
 @erratum("E-A-two-uses", location="l.195, l.334", title="A denotes both sum (v_i X_i)^2 and A_1^1",
          claim="l.195: A = sum (v_i X_i)^2 (the generator, <= 0); l.334: A := A_1^1 (>= 0) with y_t = -A y.",
-         finding="The two A differ by sign (for v = 1: sum X_i^2 = -A_1^1). The sign conventions of Sections III and "
-                 "IV are consistent only with the second.")
+         finding="The two A differ by sign (for v = 1: sum X_i^2 = -A_1^1): for the Brockett fields and u = {u}, "
+                 "which vanishes on the boundary of the box, <u, sum X_i^2 u> = {gen} and <u, sum X_i^* X_i u> = "
+                 "{a11} (exact integrals, the adjoint X_i^* u = -div(u X_i) from the fields). The sign conventions of "
+                 "Sections III and IV are consistent only with the second.",
+         values={"u": "u", "gen": "<u, sum X_i^2 u> (l.195, v = 1)", "a11": "<u, sum X_i^* X_i u> (A_1^1, l.334)"})
 def a_two_uses() -> dict:
-    g, _, _ = _small_operator()
-    from ..grid.operator import assemble
+    from ..lie import apply_field
+    from ..spaces import get_space
 
-    u = np.cos(np.pi * g.points[:, 0])
-    A = assemble(g)
-    return {"<u, A_1^1 u> (>= 0)": float(A.inner(A.matrix @ u, u)),
-            "<u, sum X_i^2 u> = -<u, A_1^1 u> (<= 0)": -float(A.inner(A.matrix @ u, u))}
+    box = get_space("heisenberg")
+    c, X = box.coords, box.symbolic_fields()
+    (lo1, lo2, lo3), (hi1, hi2, hi3) = box.lo, box.hi
+    u = sp.Integer(1)
+    for x, lo, hi in zip(c, (lo1, lo2, lo3), (hi1, hi2, hi3)):
+        u *= (x - sp.nsimplify(lo)) * (sp.nsimplify(hi) - x)
+
+    def adjoint(Xi, v):
+        return -sum(sp.diff(v * Xi[k], c[k]) for k in range(len(c)))
+
+    def integral(e):
+        for x, lo, hi in zip(c, (lo1, lo2, lo3), (hi1, hi2, hi3)):
+            e = sp.integrate(sp.expand(e), (x, sp.nsimplify(lo), sp.nsimplify(hi)))
+        return sp.nsimplify(e)
+
+    gen = integral(u * sum(apply_field(Xi, apply_field(Xi, u, c), c) for Xi in X))
+    a11 = integral(u * sum(adjoint(Xi, apply_field(Xi, u, c)) for Xi in X))
+    return {"u": str(u), "<u, sum X_i^2 u> (l.195, v = 1)": str(gen), "<u, sum X_i^* X_i u> (A_1^1, l.334)": str(a11),
+            "they are opposite": bool(sp.simplify(gen + a11) == 0), "A_1^1 form positive": bool(a11 > 0)}
 
 
 @erratum("E-CorIIhol-statement", location="l.291-294, CorIIhol", title="Slips in the statement of CorIIhol",
@@ -142,12 +195,19 @@ def corIIhol_statement() -> dict:
 
 @erratum("E-epsdel", location="l.134-141, def:epsdel", title="The epsilon-delta definition is garbled",
          claim="'if d(p,q) >= delta' there is a curve with length int_0^1 |gamma'| >= d(p,q)/epsilon, gamma on [0, T].",
-         finding="In the standard (Garofalo-Nhieu) form the condition is for d(p,q) < delta, and the length is bounded "
-                 "above: length(gamma) <= d(p,q)/epsilon, with d(z, boundary) >= epsilon min(d(p,z), d(z,q)); the "
-                 "integral runs over the curve's own interval. As written the length bound is vacuous (any long "
-                 "detour meets it). Not checked numerically (see the hypotheses audit).")
+         finding="A textual slip (the evidence quotes the paper). In the standard (Garofalo-Nhieu) form the condition "
+                 "is for d(p,q) < delta, and the length is bounded above: length(gamma) <= d(p,q)/epsilon, with "
+                 "d(z, boundary) >= epsilon min(d(p,z), d(z,q)); the integral runs over the curve's own interval. As "
+                 "written the length bound is vacuous (any long detour meets it). Not checked numerically (see the "
+                 "hypotheses audit).")
 def epsdel() -> dict:
-    return {"length bound direction in the paper": ">=", "standard direction": "<="}
+    return quotation(_EPSDEL_TEXT, **{"length bound direction in the paper": ">=", "standard direction": "<=",
+                                      "integration interval of the length vs the curve's": "[0, 1] vs [0, T]"})
+
+
+_EPSDEL_TEXT = r"""if $d(\mathbf{p},\mathbf{q}) \geq \delta $, then there exists a continuous curve
+$\ga:[0,T] \rightarrow \Omega$ such that $\ga(0) = \mathbf{p}$, $\ga(T) = \mathbf{q}$, and
+$\int_0^1 |\dot{\ga}(t)|dt ~\geq~ \frac{1}{\epsilon} d(\mathbf{p},\mathbf{q})$"""
 
 
 @erratum("E-stablin-constants", location="l.316, thm:stablin", title="The constants M0 and lambda of thm:stablin",

@@ -7,7 +7,7 @@ from .. import provenance
 import numpy as np
 import sympy as sp
 
-from . import erratum
+from . import erratum, quotation
 
 
 @erratum("E-simulation-law", location="l.875, Section V.A", title="The simulated law is written 'v_i = 0, u_i = D/y_d'",
@@ -40,8 +40,10 @@ def simulation_law() -> dict:
          claim="u_i = D/y_d with D a diffusion coefficient; the generator is eq. (diffgena).",
          finding="For v = D/y_d (Stratonovich) the forward operator is D^2 sum X_i(a X_i(a .)) with a = 1/y_d, so D "
                  "sets the time scale quadratically, and D must carry the units of y_d (a probability density: "
-                 "y_d = 1.5e-5 in the balls, so v = D/y_d is 6.6e4 D there). The reproduction sets D = c so that "
-                 "v = 1 in the balls.")
+                 "y_d = {c:.2g} in the balls, so v = D/y_d is {inv:.2g} D there). The reproduction sets D = c so "
+                 "that v = 1 in the balls.",
+         values={"c": "c of the Brockett target (probability density in the balls)",
+                 "inv": lambda ev: 1.0 / ev["c of the Brockett target (probability density in the balls)"]})
 def d_factor() -> dict:
     from ..lie import apply_field
     from ..lie import forward_operator as forward
@@ -60,13 +62,32 @@ def d_factor() -> dict:
             "c of the Brockett target (probability density in the balls)": brockett_balls().c}
 
 
+_MOVING = "moving at t = 100 s in the reference runs (data/), mean, sd, seeds"
+_AS_STATED = "brockett-interacting: as stated (probability densities in the rates)"
+_AGENTS = "brockett-interacting: densities in agents per unit volume, D = 20"
+
+
+def _runs(ev: dict, setting: str) -> list:
+    return ev[_MOVING][setting]
+
+
 @erratum("E-40-moving", location="l.1105 (and k = 500, l.1063)", title="40 agents moving at t = 100 s is not reachable as stated",
          claim="At t = 100 s there are only 40 agents in the state of motion (N_p = 1000, k = 500, eps = 5).",
-         finding="With probability densities in the rates, q_1 <= k max y^d = 0.0076/s, so each agent is still moving "
-                 "at 100 s with probability >= 0.466 whatever the others do; P(moving <= 40) <= 1e-203. The count is "
-                 "reached when the densities in the rates count agents per unit volume (N rho~, N y^d) and the moving "
-                 "agents are fast enough (D between 10 and 30 brackets 40). Reference runs (10 seeds, N = 1000): 955 +- 6 "
-                 "moving as stated; 44.3 +- 7.0 with agent counts and D = 20.")
+         finding="With probability densities in the rates, q_1 <= k max y^d = {q1:.2g}/s, so each agent is still moving "
+                 "at {T:g} s with probability >= {p:.3f} whatever the others do; P(moving <= {reported}) <= {tail:.0e}. "
+                 "The count is reached when the densities in the rates count agents per unit volume (N rho~, N y^d) "
+                 "and the moving agents are fast enough (in the D study of the Section V chapter, not recomputed "
+                 "here, D between 10 and 30 brackets 40). Reference runs ({seeds} seeds, N = {N}): {m1:.1f} +- "
+                 "{s1:.1f} moving as stated; {m2:.1f} +- {s2:.1f} with agent counts and D = 20.",
+         values={"q1": lambda ev: ev["probability densities"]["k"] * ev["probability densities"]["max_yd"],
+                 "T": ("probability densities", "T"), "p": ("probability densities", "P(still moving) >="),
+                 "reported": ("probability densities", "reported"),
+                 "tail": ("probability densities", "P(moving <= reported) <="),
+                 "seeds": lambda ev: _runs(ev, _AS_STATED)[2], "N": ("probability densities", "N"),
+                 "m1": lambda ev: _runs(ev, _AS_STATED)[0], "s1": lambda ev: _runs(ev, _AS_STATED)[1],
+                 "m2": lambda ev: _runs(ev, _AGENTS)[0], "s2": lambda ev: _runs(ev, _AGENTS)[1]},
+         literals={"D between 10 and 30 brackets 40": "a result of the D study of the Section V chapter, cited",
+                   "D = 20": "the parameter of the reference run (its setting's name)"})
 def forty_moving() -> dict:
     from ..examples.reachability import brockett_as_stated
 
@@ -74,17 +95,25 @@ def forty_moving() -> dict:
     runs = provenance.read_csv(reference_numbers()).set_index("setting")
     return {"probability densities": brockett_as_stated().to_dict(),
             "agent counts per volume": brockett_as_stated("agents").to_dict(),
-            "moving at t = 100 s in the reference runs (data/), mean, sd, seeds":
+            _MOVING:
                 {k: [float(runs.moving_mean[k]), float(runs.moving_sd[k]), int(runs.runs[k])]
                  for k in runs.index if k.startswith("brockett-interacting")}}
 
 
+_SPHERE_MOVING = "moving at t = 100 s in the reference runs (k = 0.1), mean, sd, seeds"
+
+
 @erratum("E-62-moving", location="l.1165", title="62 agents moving on S^2: k is not given",
          claim="Only 62 agents are in motion at t = 100 s (N_p = 1000, eps = 0.1).",
-         finding="k is not stated. 62 of 1000 still moving requires k >= 0.011 for densities of the normalized area "
-                 "(0.14 for the area, 1.1e-5 for agent counts). Reference runs at k = 0.1 (normalized area, 10 seeds): "
-                 "58.0 +- 4.7 moving; k = 0.03 leaves about 235 moving, and agent-count densities with k >= 1 leave none.",
-         status="erratum")
+         finding="k is not stated. 62 of 1000 still moving requires k >= {k_norm:.2g} for densities of the "
+                 "normalized area ({k_area:.2g} for the area, {k_agents:.2g} for agent counts). Reference runs at "
+                 "k = 0.1 (normalized area, {seeds} seeds): {m:.1f} +- {s:.1f} moving.",
+         status="erratum",
+         values={"k_norm": "minimal k, normalized area", "k_area": "minimal k, area",
+                 "k_agents": "minimal k, agent counts (normalized area)",
+                 "m": (_SPHERE_MOVING, 0), "s": (_SPHERE_MOVING, 1), "seeds": (_SPHERE_MOVING, 2)},
+         literals={"62 of 1000": "the paper's report (l.1165) and its N_p",
+                   "k = 0.1": "the rate constant of the reference runs (a parameter)"})
 def sixty_two() -> dict:
     from ..examples.reachability import sphere_minimal_k
 
@@ -92,19 +121,35 @@ def sixty_two() -> dict:
     runs = provenance.read_csv(reference_numbers()).set_index("setting")
     return {"minimal k, normalized area": sphere_minimal_k("normalized area"), "minimal k, area": sphere_minimal_k("area"),
             "minimal k, agent counts (normalized area)": sphere_minimal_k("normalized area") / 1000,
-            "moving at t = 100 s in the reference runs (k = 0.1), mean, sd, seeds":
+            _SPHERE_MOVING:
                 [float(runs.moving_mean["sphere-interacting"]), float(runs.moving_sd["sphere-interacting"]),
                  int(runs.runs["sphere-interacting"])]}
+
+
+_FLOOR = "sampling floor of the 10^3-cell L1 estimator (target floor -> N -> floor)"
+_L1 = "L1 at t = 100 s in the reference runs (data/), mean, sd, seeds, N"
+_L1_KEYS = ("brockett-interacting: densities in agents per unit volume, D = 20", "brockett at the interacting example's N",
+            "brockett at the paper's N")
 
 
 @erratum("E-L1-comparison", location="l.1106", title="'The L1 norm at 100 s is smaller with interaction': not like for like",
          claim="The L1 norm at t = 100 s is smaller with agent interactions (Fig. L1inin) than without (Fig. L1nonin).",
          finding="The figures compare N = 1,000 stopped agents with N = 10,000 moving agents against different targets "
                  "(no floor vs floor 0.001). The histogram L1 of N i.i.d. draws from the target (the sampling floor) "
-                 "scales like N^{-1/2}, so the comparison is dominated by N. Under the 10^3-cell estimator the claim is "
-                 "not reproduced: at equal N = 1,000 the two L1 values at 100 s agree within one seed-to-seed sd "
-                 "(0.387 +- 0.02 with interaction, stopped agents counted out of N; 0.377 +- 0.02 without; 10 and 3 "
-                 "seeds), and at the paper's sizes it is reversed (0.162 without, N = 10,000), as the floors predict.")
+                 "scales like N^{{-1/2}}, so the comparison is dominated by N. Under the 10^3-cell estimator the claim is "
+                 "not reproduced: at equal N = {N1:,} the two L1 values at 100 s agree within about one seed-to-seed "
+                 "sd ({a:.3f} +- {sa:.3f} with interaction, stopped agents counted out of N; {b:.3f} +- {sb:.3f} "
+                 "without; {na} and {nb} seeds), and at the paper's sizes it is reversed ({c:.3f} without, N = "
+                 "{N2:,}), as the floors predict (sampling floors: {fa:.3f} without the target floor and {fb:.3f} with it at N = "
+                 "{N1:,}, {fc:.3f} with it at N = {N2:,}).",
+         values={"N1": (_L1, _L1_KEYS[0], 3), "a": (_L1, _L1_KEYS[0], 0), "sa": (_L1, _L1_KEYS[0], 1),
+                 "na": (_L1, _L1_KEYS[0], 2), "b": (_L1, _L1_KEYS[1], 0), "sb": (_L1, _L1_KEYS[1], 1),
+                 "nb": (_L1, _L1_KEYS[1], 2), "c": (_L1, _L1_KEYS[2], 0), "N2": (_L1, _L1_KEYS[2], 3),
+                 "fa": (_FLOOR, "floor 0.0", 1000), "fb": (_FLOOR, "floor 0.001", 1000),
+                 "fc": (_FLOOR, "floor 0.001", 10_000)},
+         literals={"N = 1,000 stopped agents with N = 10,000 moving agents": "the sizes of the paper's figures",
+                   "floor 0.001": "the targets' floors as the paper states them", "10^3-cell": "the estimator's "
+                   "definition (10 cells a side)", "100 s": "the time of the paper's comparison"})
 def l1_comparison() -> dict:
 
     from ..particles.ensemble import cell_masses, regular_cells, sampling_floor
@@ -116,11 +161,8 @@ def l1_comparison() -> dict:
         p = cell_masses(cells, brockett_balls(floor=floor))
         out[f"floor {floor}"] = {N: sampling_floor(p, N).mean for N in (1000, 10_000)}
     runs = provenance.read_csv(reference_numbers()).set_index("setting")
-    keys = ("brockett-interacting: densities in agents per unit volume, D = 20", "brockett at the interacting example's N",
-            "brockett at the paper's N")
-    return {"sampling floor of the 10^3-cell L1 estimator (target floor -> N -> floor)": out,
-            "L1 at t = 100 s in the reference runs (data/), mean, sd, seeds, N":
-                {k: [float(runs.l1_mean[k]), float(runs.l1_sd[k]), int(runs.runs[k]), int(runs.N[k])] for k in keys}}
+    return {_FLOOR: out,
+            _L1: {k: [float(runs.l1_mean[k]), float(runs.l1_sd[k]), int(runs.runs[k]), int(runs.N[k])] for k in _L1_KEYS}}
 
 
 def reference_numbers():
@@ -132,14 +174,25 @@ def reference_numbers():
     return full if full.exists() else data / "section5_numbers_quick.csv"
 
 
+_EPS_L1 = "eps study (data/): mean L1 at t = 100 s by eps"
+
+
 @erratum("E-eps-self-term", location="l.1111", title="'eps = 0.1: the agents did not converge but remained in motion'",
          claim="For eps = 0.1 the agents kept moving because the kernel sum is a poor density estimate.",
-         finding="A stopped agent's own kernel term c(eps) K_eps(x, x) / N_p = c(eps) e^{-1} / N_p exceeds y^d by orders "
+         finding="A stopped agent's own kernel term c(eps) K_eps(x, x) / N_p = c(eps) e^{{-1}} / N_p exceeds y^d by orders "
                  "of magnitude at eps = 0.1, so with the all-agent sum of eq. (kern) including the agent itself, q_2 > 0 "
                  "at every stopped agent and it restarts at once: the agents remain in motion. Estimating y_2 from the other "
                  "stopped agents (the feedback F_i(y_2) of Section IV) lets them stop, but at eps = 0.1 an agent in "
-                 "the balls expects 6e-5 neighbours within eps (6.2 on the S^2 caps), so rho~ = 0 and agents stop "
-                 "blindly inside the balls: the L1 distance at 100 s stays well above that of eps = 5 (eps study).")
+                 "the balls expects {nb:.1g} neighbours within eps ({ns:.2g} on the S^2 caps), so rho~ = 0 and agents "
+                 "stop blindly inside the balls: the L1 distance at 100 s stays well above that of eps = 5 (eps "
+                 "study: {l1a:.2f} at eps = 0.1 against {l1b:.2f} at eps = 5, means over {seeds} seeds; the own term "
+                 "is {own:.2g} y^d at eps = 0.1).",
+         values={"nb": "expected neighbours within eps = 0.1, Brockett balls",
+                 "ns": "expected neighbours within eps = 0.1, S^2 caps (geodesic disc)",
+                 "l1a": (_EPS_L1, 0.1), "l1b": (_EPS_L1, 5.0), "seeds": "eps study: seeds",
+                 "own": "eps = 0.1: own term / y^d (probability units, N = 1000)"},
+         literals={"eps = 0.1": "the paper's kernel width", "eps = 5": "the paper's kernel width",
+                   "100 s": "the paper's final time"})
 def eps_self_term() -> dict:
     from ..particles.kde import normalization
     from ..targets import brockett_balls
@@ -151,19 +204,39 @@ def eps_self_term() -> dict:
     caps = 6 * 2 * np.pi * (1 - np.cos(np.pi / 6))
     out["expected neighbours within eps = 0.1, Brockett balls"] = 1000 * yd * 4 / 3 * np.pi * 0.1**3
     out["expected neighbours within eps = 0.1, S^2 caps (geodesic disc)"] = 1000 / caps * 2 * np.pi * (1 - np.cos(0.1))
+    study = provenance.read_csv(_eps_study())
+    study = study[study["estimate"] == study["estimate"].iloc[0]]  # the default estimate (stopped agents)
+    out[_EPS_L1] = {float(e): float(v) for e, v in study.groupby("eps")["l1_at_100"].mean().items()}
+    out["eps study: seeds"] = int(study.groupby("eps")["seed"].nunique().min())
+    out["eps study: estimate"] = str(study["estimate"].iloc[0])
     return out
+
+
+def _eps_study():
+    from .._checkout import require_checkout
+
+    data = require_checkout("the eps study of Section V (data/section5_eps_study_*.csv)") / "data"
+    full = data / "section5_eps_study_full.csv"
+    return full if full.exists() else data / "section5_eps_study_quick.csv"
 
 
 @erratum("E-brockett-constants", location="l.896, l.1060", title="The Brockett targets' constants (examined)",
          claim="y^d = c [sum 1_B + 0.001] and y^d = c sum 1_B, balls of radius 12.5 at {25, 75}^3, c not given.",
-         finding="Fine: the balls are disjoint (centre distance 50 > 25) and inside [0,100]^3; c = 1.5049e-5 with the "
-                 "floor and 1.5279e-5 without; with the floor the target is c (1 + 0.001) in the balls, which carry "
-                 "a mass c (1 + 0.001) |balls| = 0.98594.", status="fine")
+         finding="Fine: the balls are disjoint (smallest centre distance {dist:g} > {diam:g}) and inside "
+                 "[0,100]^3; c = {ca:.4e} with the floor and {cb:.4e} without; with the floor the target is c (1 + "
+                 "{floor:g}) in the balls, which carry a mass c (1 + {floor:g}) |balls| = {mass:.5f}.", status="fine",
+         values={"dist": "smallest distance between ball centres", "diam": "ball diameter", "ca": "c with floor",
+                 "cb": "c without floor", "floor": "floor",
+                 "mass": "mass in the balls with floor, c (1 + floor) |balls|"})
 def brockett_constants() -> dict:
     from ..targets import brockett_balls
 
     a, b = brockett_balls(0.001), brockett_balls(0.0)
-    return {"c with floor": a.c, "c without floor": b.c,
+    C = np.asarray(a.centers, float)
+    dist = min(float(np.linalg.norm(p - q)) for i, p in enumerate(C) for q in C[i + 1:])
+    return {"smallest distance between ball centres": dist, "ball diameter": 2 * a.radius, "floor": a.floor,
+            "balls inside [0,100]^3": bool(np.all(C - a.radius >= 0) and np.all(C + a.radius <= 100)),
+            "c with floor": a.c, "c without floor": b.c,
             "mass in the balls with floor, c (1 + floor) |balls|": a.c * (1.0 + a.floor) * a.support_volume}
 
 
@@ -183,33 +256,79 @@ def neumann() -> dict:
 @erratum("E-domain-wording", location="l.899, l.1088", title="'Over the sphere' and 'coverage of R^3' in the Brockett examples",
          claim="'the distribution of the swarm over the sphere is close to the target' (Brockett); 'Stochastic coverage "
                "of R^3' (Fig. brockettint).",
-         finding="Both Brockett examples live in the box [0,100]^3; 'sphere' and 'R^3' are left over from other examples.")
+         finding="A textual slip (the evidence quotes the paper). Both Brockett examples live in the box [0,100]^3; "
+                 "'sphere' and 'R^3' are left over from other examples.")
 def domain_wording() -> dict:
-    return {"domain": "[0, 100]^3"}
+    from ..spaces import get_space
+
+    return {**quotation(_DOMAIN_TEXT),
+            "domain of the Brockett examples (eq. egbini)": "[0, 100]^3",
+            "fields of the Brockett examples live on": f"R^{len(get_space('heisenberg').coords)} restricted to the box"}
+
+
+_DOMAIN_TEXT = """(l.899) the distribution of the swarm over the sphere is close to the target density.
+(l.1088) Stochastic coverage of $\\mathbb{R}^3$ by $N= 1,000$ agents"""
 
 
 @erratum("E-labels-so3", location="l.410/415, l.938, l.940, l.1120", title="Labels and typesetting slips",
          claim="Two \\label{} on one display (eq:clpPDEdsicon and eq:vecpde); 'tangent space of SO(3) at the origin'; "
                "'det B = 1 }}'; eq:genma defined in the SO(3) and the S^2 examples.",
-         finding="One display, one label; the Lie algebra is the tangent space at the identity; a stray brace; the "
-                 "second eq:genma duplicates the first label (the S^2 example reuses B_1, B_2, B_3).")
+         finding="A textual slip (the evidence quotes the paper). One display, one label; the Lie algebra is the "
+                 "tangent space at the identity; a stray brace; the second eq:genma duplicates the first label (the "
+                 "S^2 example reuses B_1, B_2, B_3).")
 def labels() -> dict:
-    return {"identity of SO(3)": np.eye(3).tolist()}
+    import re
+
+    labels_quoted = re.findall(r"\\label\{([^}]*)\}", _LABELS_TEXT)
+    return {**quotation(_LABELS_TEXT), "labels in the quotation": labels_quoted,
+            "labels used twice": sorted({x for x in labels_quoted if labels_quoted.count(x) > 1}),
+            "braces in the SO(3) definition: opening, closing": (_SO3_SET.count("{"), _SO3_SET.count("}"))}
+
+
+_SO3_SET = r"SO(3) = \{ \mathbf{B} \in \mathbb{R}^{3 \times 3} ; \mathbf{B}^T\mathbf{B} = \mathbf{I},~\det{\mathbf{B} = 1} \}\}"
+_LABELS_TEXT = ("(l.410) \\label{eq:clpPDEdsicon} ... (l.415) \\label{eq:vecpde} [one eqnarray]; (l.938) " + _SO3_SET +
+                ". The tangent space of $SO(3)$ at the origin, the Lie algebra ...; (l.940) \\label{eq:genma}; "
+                "(l.1120) \\label{eq:genma}")
 
 
 @erratum("E-exclusive-assumptions", location="l.254, l.386", title="'Only one of the following conditions holds'",
          claim="Assumptions asmp1 and asmp2 ask that only one of their conditions holds.",
          finding="Read as a disjunction (at least one) this is fine; read as exclusive it would exclude, e.g., a smooth "
-                 "bounded Euclidean domain (both asmp1(1) and asmp1(3) hold). The checks read it as 'at least one'.",
+                 "bounded Euclidean domain (both asmp1(1) and asmp1(3) hold: for the unit ball the coordinate fields "
+                 "have rank {rank} and the boundary's defining function has gradient at least {grad:.3g}). On the "
+                 "package's spaces at most {most} condition of an assumption holds at a time, so both readings agree "
+                 "there. The checks read it as 'at least one'.",
+         values={"rank": "unit ball: rank of the coordinate fields",
+                 "grad": "unit ball: min |grad(|x|^2 - 1)| on the boundary (1000 points)",
+                 "most": "most conditions of one assumption holding together on a package space"},
          status="fine")
 def exclusive() -> dict:
-    return {"reading": "at least one condition"}
+    from ..spaces import get_space
+
+    spaces = ("euclidean", "heisenberg", "sphere", "so3", "nilmanifold")
+    held = {}
+    for name in spaces:
+        st = {h.name: h.status for h in get_space(name).hypotheses()}
+        held[name] = {a: [k for k, v in st.items() if k.startswith(a + "(") and v == "holds"] for a in ("asmp1", "asmp2")}
+    # a smooth bounded Euclidean domain, the unit ball: the coordinate fields span R^3 (asmp1(3), and asmp1(1):
+    # a smooth bounded domain is uniform), and its boundary {|x|^2 = 1} is C^1 (the gradient 2x does not vanish)
+    x = get_space("sphere").sample_uniform(np.random.default_rng(0), 1000)
+    euclid = get_space("euclidean")
+    rank = int(np.linalg.matrix_rank(euclid.fields(euclid.sample_uniform(np.random.default_rng(1), 50)).transpose(1, 2, 0)).min())
+    return {"conditions that hold, by space and assumption": held,
+            "most conditions of one assumption holding together on a package space":
+                max(len(v) for d in held.values() for v in d.values()),
+            "unit ball: rank of the coordinate fields": rank,
+            "unit ball: min |grad(|x|^2 - 1)| on the boundary (1000 points)": float(np.linalg.norm(2 * x, axis=1).min()),
+            "reading of the checks": "at least one condition"}
 
 
 @erratum("E-brockett-target-jumps", location="l.207, l.893", title="The Brockett target jumps at the ball surfaces",
          claim="The feedback laws of Section III take f in W^{1,inf} (the drift law u_i = X_i f / f needs X_i f); "
                "eg:egbini uses y^d = c [sum 1_B + 0.001].",
-         finding="y^d is piecewise constant with a jump of ratio 1001 at every ball surface, so it is not in W^{1,inf}: "
+         values={"ratio": "jump ratio inside/outside"},
+         finding="y^d is piecewise constant with a jump of ratio {ratio:g} at every ball surface, so it is not in "
+                 "W^{{1,inf}}: "
                  "X_i y^d is a surface measure and the drift law's u_i = X_i f / f is undefined on the surfaces (its "
                  "difference quotients grow like 1/h). The diffusion law b = a, which the example uses, needs only "
                  "a = 1/f, b in L^inf, and the particle scheme crosses the jumps exactly.")
@@ -224,7 +343,9 @@ def brockett_target_jumps() -> dict:
     quotients = {}
     for h in (1e-1, 1e-2, 1e-3):
         quotients[h] = float(abs(yd(x[None, :] + h * X1) - yd(x[None, :] - h * X1))[0] / (2 * h) / yd.c)
-    return {"jump ratio inside/outside": float((1 + 0.001) / 0.001),
+    inside = float(yd(np.array([[25.0, 25.0, 25.0]]))[0])
+    outside = float(yd(np.array([[50.0, 50.0, 50.0]]))[0])
+    return {"jump ratio inside/outside": inside / outside,
             "|X1 y^d| / c by central differences across the surface, h -> value": quotients}
 
 

@@ -158,7 +158,7 @@ class EuclideanBox(CoordinateBox):
             HypothesisStatus("asmp1(1)", "holds", "a box is convex, hence an epsilon-delta (uniform) domain for the Euclidean metric"),
             HypothesisStatus("asmp1(2)", "violated", "a box has a boundary"),
             HypothesisStatus("asmp1(3)", "violated", "span V = TM holds, but the box boundary is only Lipschitz (corners), not C^1"),
-            HypothesisStatus("asmp2(1)", "holds", "bounded, convex (chain condition); -A is the Laplacian. The corners are not C^{1,1}: the paper's C^{1,1} requirement is met only after rounding the corners"),
+            HypothesisStatus("asmp2(1)", "violated", "bounded, convex (chain condition) and -A is the Laplacian, but the corners are not C^{1,1}: the paper's C^{1,1} requirement is met only after rounding the corners"),
             HypothesisStatus("asmp2(2)", "violated", "a box has a boundary"),
             HypothesisStatus("chow", "holds", "the coordinate fields span TM at every point"),
         )
