@@ -88,13 +88,20 @@ def _brockett_target_bounds(floor: float) -> dict:
             "balls inside the box": bool(np.all(C - t.radius >= lo) and np.all(C + t.radius <= hi))}
 
 
+def _brockett_jumps() -> dict:
+    """The target's jump at the ball surfaces and its difference quotients (errata E-brockett-target-jumps)."""
+    from .errata.section5 import brockett_target_jumps
+
+    return {**_brockett_target_bounds(0.001), **brockett_target_jumps()}
+
+
 def _reflection() -> dict:
     from .errata import quotation
     from .spaces import HeisenbergBox
 
     box = HeisenbergBox(hi=(100.0, 100.0, 100.0))
-    out = quotation("Z(t) ... + n(Z(t)) d psi(t), with n the normal to the boundary (eq. SDEhol, l.172-176; "
-                    "paraphrase)")
+    out = quotation(r"(l.173) +~\mathbf{n}(\mathbf{Z}(t))d\psi(t) ... (l.176) $\mathbf{n}(\mathbf{x})$ is the normal "
+                    r"to the boundary at $\mathbf{x} \in \partial \Omega$")
     for name, x, n in (("x1 = 0 at (0, 60, 30)", [0.0, 60.0, 30.0], [-1.0, 0.0, 0.0]),
                        ("x3 = 0 at (30, 60, 0)", [30.0, 60.0, 0.0], [0.0, 0.0, -1.0])):
         Dn = box.conormal(np.array([x]), np.array(n))[0]
@@ -143,8 +150,9 @@ def _sphere_target() -> dict:
 def _not_checkable() -> dict:
     from .errata import quotation
 
-    return quotation("(l.417) the convergence of the particle system to the PDE is left for future work "
-                     "(paraphrase of the paper's statement)")
+    return quotation(r"(l.417) further analysis is required to establish a rigorous connection between the two "
+                     r"systems \eqref{eq:vecpdeini} and \eqref{eq:clpPDEdsicon}. Such an analysis is beyond the scope "
+                     r"of this articl[e]")
 
 
 def _so3_zeros() -> dict:
@@ -221,7 +229,7 @@ AUDIT: tuple[AuditEntry, ...] = (
                "floor region and the balls",
                values={"floor": "floor", "fmin": "min y^d", "contrast": "contrast max y^d / min y^d"}),
     AuditEntry("brockett", "eq. (Mainsys1hol2)", "f in W^{1,inf} (for the drift law u_i = X_i f / f)", "violated",
-               lambda: _brockett_target_bounds(0.001),
+               _brockett_jumps,
                "the example uses the diffusion law b = a, which needs only a, b in L^inf; the jumps of v at the ball "
                "surfaces are crossed exactly by the particle scheme"),
     AuditEntry("brockett", "eq. (SDEhol)", "reflection that realizes the zero-flux condition", "violated",

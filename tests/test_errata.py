@@ -220,7 +220,7 @@ def test_the_asmp2_sign_evidence_is_the_symmetric_pencil_spectrum(errata_evidenc
 def test_textual_slips_quote_the_paper_and_say_so(errata_evidence):
     from repro.errata import TEXTUAL_SLIP
 
-    for eid in ("E-epsdel", "E-domain-wording", "E-labels-so3", "E-WH1a-index", "E-radius"):
+    for eid in ("E-epsdel", "E-domain-wording", "E-labels-so3", "E-WH1a-index", "E-radius", "so3-e3-typo"):
         ev = errata_evidence[eid]
         assert ev["kind"] == TEXTUAL_SLIP and ev["quoted text"], eid
     assert errata_evidence["E-labels-so3"]["labels used twice"] == ["eq:genma"]

@@ -2,13 +2,15 @@
 
 from __future__ import annotations
 
+import re
+
 import numpy as np
 
 from ..spaces.so3 import (PAPER_TARGET_C, SO3, as_matrices, flatten, haar_rule, marginal_density, paper_target,
                           paper_target_marginal, push_forward)
 from ..spaces.sphere import Sphere, rotation
 from ..targets import cap_area, sphere_caps
-from . import erratum
+from . import erratum, quotation
 
 
 def _rng(tag: int) -> np.random.Generator:
@@ -116,6 +118,9 @@ def s2_target_empty() -> dict:
             "caps indicator agrees with 'for some i' on the sample": bool(np.all(caps.indicator(pts).astype(bool) == some))}
 
 
+_E3_TEXT = r"$\mathbf{e}_1= [1~~0~~0]^T$, $\mathbf{e}_2= [0~~1~~0]^T$, and $\mathbf{e}_3= [0~~1~~0]^T$ (l.977)"
+
+
 @erratum("so3-e3-typo", location="l.977, SO(3) example", title="e_3 = [0 1 0]^T",
          claim="e_1 = [1 0 0]^T, e_2 = [0 1 0]^T, and e_3 = [0 1 0]^T.",
          finding="The displayed e_3 equals e_2; the caption of Fig. SO32 uses e_3 = [0 0 1]^T, the intended vector. "
@@ -123,7 +128,9 @@ def s2_target_empty() -> dict:
                  "coordinate vector e_j, with n_j = n . e.")
 def so3_e3_typo() -> dict:
     n = np.array([[0.0, 1.0, 0.0], [0.0, 0.0, 1.0]])
-    return {"e_3 as printed": [0, 1, 0], "e_3 in the caption of Fig. SO32": [0, 0, 1],
+    printed = [int(c) for c in re.search(r"e\}_3= \[(\d)~~(\d)~~(\d)\]", _E3_TEXT).groups()]
+    return {**quotation(_E3_TEXT), "e_3 as printed (parsed from the quotation)": printed,
+            "e_3 as printed equals e_2": printed == [0, 1, 0], "e_3 in the caption of Fig. SO32": [0, 0, 1],
             "marginal at n = e2 under e=[0,1,0] / [0,0,1]": (float(paper_target_marginal(n[:1], 1)[0]),
                                                              float(paper_target_marginal(n[:1], 2)[0]))}
 

@@ -129,7 +129,7 @@ def radius() -> dict:
          finding="With X_i^* = -X_i, sum X_i^* X_i = -sum X_i^2 is nonnegative, so the consistent statement is "
                  "A = sum X_i^* X_i (= A_1^1 >= 0), matching case 1 only as -A = Delta = sum X_i^2. As written, "
                  "case 2 has the opposite sign of case 1. On the Brockett lattice ({n} nodes) the spectrum of A_1^1 "
-                 "(the symmetric pencil L psi = lambda W psi) runs from {lo:.1e} (zero up to rounding: the constants) "
+                 "(the symmetric pencil L psi = lambda W psi, as W^-1/2 L W^-1/2) runs from {lo:.1e} (zero up to rounding: the constants) "
                  "to {hi:.4g}, {psd}.",
          values={"n": "nodes", "lo": "smallest eigenvalue of A_1^1",
                  "hi": "largest eigenvalue of A_1^1 (= sum X_i^* X_i >= 0)",
@@ -139,8 +139,9 @@ def asmp2_sign() -> dict:
     g, _, _ = _small_operator()
     from ..grid.operator import assemble
 
-    L, w = assemble(g).pencil()  # A = W^-1 L (a = 1): self-adjoint in <.,.>_W, so the pencil (L, W) is symmetric
-    lam = sla.eigh(L.toarray(), np.diag(w), eigvals_only=True)
+    L, w = assemble(g).pencil()  # A = W^-1 L (a = 1) is similar to the symmetric W^-1/2 L W^-1/2
+    s = 1.0 / np.sqrt(w)
+    lam = sla.eigvalsh(s[:, None] * L.toarray() * s[None, :])
     tol = 1e-10 * float(np.abs(lam).max())
     return {"nodes": g.n, "smallest eigenvalue of A_1^1": float(lam.min()),
             "largest eigenvalue of A_1^1 (= sum X_i^* X_i >= 0)": float(lam.max()),
@@ -207,7 +208,7 @@ def epsdel() -> dict:
 
 _EPSDEL_TEXT = r"""if $d(\mathbf{p},\mathbf{q}) \geq \delta $, then there exists a continuous curve
 $\ga:[0,T] \rightarrow \Omega$ such that $\ga(0) = \mathbf{p}$, $\ga(T) = \mathbf{q}$, and
-$\int_0^1 |\dot{\ga}(t)|dt ~\geq~ \frac{1}{\epsilon} d(\mathbf{p},\mathbf{q})$"""
+$\int_0^1 |\dot{\ga}(t)|dt ~\geq~ \frac{1}{\epsilon} d(\mathbf{p},\mathbf{q})$"""  # quoted with the source's \kar{} markup removed
 
 
 @erratum("E-stablin-constants", location="l.316, thm:stablin", title="The constants M0 and lambda of thm:stablin",
