@@ -250,7 +250,10 @@ def build_tables(mode: Mode, store: RunStore) -> tuple[dict[str, pd.DataFrame], 
     tables["parameters"] = parameter_table()
     tables["audit"] = audit_table().astype({"evidence": str})
     tables["errata"] = pd.DataFrame([{"id": e.id, "location": e.location, "title": e.title, "status": e.status,
-                                      "claim": e.claim, "finding": e.finding} for e in load_all().values()])
+                                      # the template: its numbers are filled from the evidence in the book's
+                                      # errata chapter (computing every erratum's evidence here would cost a
+                                      # minute, and some read the checkout's data/)
+                                      "claim": e.claim, "finding": e.template} for e in load_all().values()])
     tables["k_study"] = k_study(mode, store)
     used["k_study"], start = store.used[start:], len(store.used)
     tables["eps_study"] = eps_study(mode, store)
