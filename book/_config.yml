@@ -65,6 +65,13 @@ latex:
 
 
 sphinx:
+  # the API page (api.md): autodoc renders the docstrings, autosummary their table, napoleon their
+  # numpydoc sections; repro.api adds the sections it keeps for objects whose docstrings lack them
+  extra_extensions:
+    - sphinx.ext.autodoc
+    - sphinx.ext.autosummary
+    - sphinx.ext.napoleon
+    - repro.api
   # book_fixes: de-duplicates a script that sphinx-thebe adds twice (see its docstring);
   # offline_mathjax: serves MathJax from _static, so formulas render with no network;
   # page_stamps: names the page to its kernel and re-reads the pages `repro book` invalidated

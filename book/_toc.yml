@@ -21,4 +21,6 @@ parts:
       - file: errata
   - caption: The package
     chapters:
+      - file: own_swarm
+      - file: api
       - file: performance

@@ -49,8 +49,21 @@ def cap_area(angular_radius: float) -> float:
 class UnionTarget:
     """y^d = c (sum_k 1_{P_k} + floor) for disjoint pieces P_k (balls in R^d or caps on S^2).
 
-    ``kind="ball"``: Euclidean balls |x - center| < radius.  ``kind="cap"``: geodesic caps
-    x . center >= cos(radius) on the unit sphere (centers are unit vectors).
+    ``kind="ball"``: Euclidean balls ``|x - center| < radius``.  ``kind="cap"``: geodesic caps
+    ``x . center >= cos(radius)`` on the unit sphere (centers are unit vectors).
+
+    Parameters
+    ----------
+    centers : tuple of tuple of float
+        The pieces' centers, one point each (unit vectors for caps).
+    radius : float
+        The common radius (the angular radius of a cap), > 0.
+    floor : float
+        The floor, >= 0, added to the indicator everywhere (> 0 keeps a = 1/y^d bounded).
+    total_volume : float
+        The measure of the space the target lives on (the box's volume, 1 for the normalized area).
+    kind : str, optional
+        ``"ball"`` (default) or ``"cap"``.
     """
 
     centers: tuple[tuple[float, ...], ...]
@@ -151,10 +164,19 @@ class UnionTarget:
 
 @dataclass(frozen=True)
 class CosineTarget:
-    """f(x) = (1 + alpha prod_k cos(pi n_k (x_k - lo_k) / L_k)) / |Omega| on the box [lo, hi].
+    """f(x) = (1 + alpha prod_k cos(pi n_k (x_k - lo_k) / L_k)) / vol on the box [lo, hi], vol its volume.
 
-    A smooth density bounded below by (1 - |alpha|) / |Omega|; it integrates to 1 on the box when
+    A smooth density bounded below by ``(1 - |alpha|) / vol``; it integrates to 1 on the box when
     some n_k >= 1 (each cosine factor with n_k >= 1 integrates to 0).
+
+    Parameters
+    ----------
+    lo, hi : tuple of float
+        The box's corners, hi > lo (L_k = hi_k - lo_k).
+    alpha : float, optional
+        The amplitude, ``|alpha| < 1``.
+    modes : tuple of int, optional
+        The mode n_k >= 0 on each axis, not all zero.
     """
 
     lo: tuple[float, ...]
@@ -204,6 +226,11 @@ class So3DiagonalTarget:
 
     E[A_ii^2] = 1/3 under Haar measure, so f integrates to 1; floor = 0 is the paper's target,
     which vanishes at the rotations by 120 degrees about (+-1, +-1, +-1)/sqrt 3.
+
+    Parameters
+    ----------
+    floor : float, optional
+        The floor, >= 0.
     """
 
     floor: float = 0.1
@@ -220,7 +247,17 @@ class So3DiagonalTarget:
 @dataclass(frozen=True)
 class ZonalTarget:
     """f(x) = (1 + alpha x . e) / volume on S^2, e a unit axis: smooth, bounded below by
-    (1 - |alpha|) / volume, of integral 1 for the area of total ``volume`` (x . e has mean 0)."""
+    ``(1 - |alpha|) / volume``, of integral 1 for the area of total ``volume`` (x . e has mean 0).
+
+    Parameters
+    ----------
+    alpha : float, optional
+        The amplitude, ``|alpha| < 1``.
+    axis : tuple of float, optional
+        The unit axis e.
+    volume : float, optional
+        The total area of the sphere's measure (1: the normalized area, as ``get_space("sphere")``).
+    """
 
     alpha: float = 0.5
     axis: tuple[float, float, float] = (0.0, 0.0, 1.0)
@@ -267,7 +304,13 @@ def sphere_caps(angular_radius: float = np.pi / 6) -> UnionTarget:
 
 @dataclass(frozen=True)
 class SphereCapsTarget:
-    """The S^2 target of Section V (six 30-degree caps, 'x_i^2 >= 0.75 for some i') for the sphere's measure."""
+    """The S^2 target of Section V (six 30-degree caps, 'x_i^2 >= 0.75 for some i') for the sphere's measure.
+
+    Parameters
+    ----------
+    normalized : bool, optional
+        True (default): a density for the normalized area (total 1); False: for the area (4 pi).
+    """
 
     normalized: bool = True
 
@@ -517,6 +560,15 @@ class GridTarget:
     shape (n_1, ..., n_d, d)) are node values of grad f, interpolated the same way and divided by the
     same mass, for the laws "ito" and "drift" (X_i a = -X_i f / f^2); without them the gradient is
     that of the interpolant (piecewise polynomial, bounded; on a cell face that of the cell above).
+
+    Parameters
+    ----------
+    values : array_like
+        The node values, shape (n_1, ..., n_d), finite and >= 0 (any total: they are normalized).
+    lo, hi : tuple of float
+        The box's corners (those of the space the target is for).
+    gradients : array_like, optional
+        The node values of grad f, shape (n_1, ..., n_d, d).
     """
 
     values: Any
@@ -662,8 +714,21 @@ class FunctionTarget:
     ``repro.particles.ensemble.cell_average``).  The compiled particle kernels evaluate :attr:`grid`:
     f sampled once on ``resolution`` nodes per axis of the space's box, read as a :class:`GridTarget`
     (normalized again, exactly, so the kernels' density integrates to 1).  The error that introduces
-    is measured, :attr:`interpolation_error` = int |y^d - grid| dmu by the same quadrature (its Gauss
-    nodes are not grid nodes); it is O(h^2) for a smooth f.
+    is measured, :attr:`interpolation_error` = ``int |y^d - grid| dmu`` by the same quadrature (its
+    Gauss nodes are not grid nodes); it is O(h^2) for a smooth f.
+
+    Parameters
+    ----------
+    f : callable
+        The density up to its constant: points (n, d) -> values (n,), finite and >= 0.
+    space : Space
+        The space f is a density on (:func:`get_space`).
+    grad : callable, optional
+        grad f: points (n, d) -> (n, d).
+    resolution : int or tuple of int, optional
+        The nodes per axis of the grid form the particle kernels evaluate.
+    order : int, optional
+        The quadrature's nodes (per axis on a box) for the integral of f and the interpolation error.
     """
 
     f: Callable[[np.ndarray], Any]

@@ -41,7 +41,27 @@ Builder = Callable[[Any, int], WeightedGraph]
 
 @dataclass(frozen=True)
 class Discretization:
-    """How one space is discretized (module docstring)."""
+    """How one space is discretized (module docstring).
+
+    Parameters
+    ----------
+    resolution : str
+        What ``resolution`` counts, in words.
+    build : callable
+        ``(space, resolution) -> WeightedGraph``, every edge an exact flow of a field.
+    degenerate : callable
+        ``(space, resolution) -> WeightedGraph`` of fields that do not bracket-generate.
+    check_resolution : int
+        The resolution of the checks.
+    refinements : tuple of int
+        The checks' refinement ladder, ascending.
+    spectral_ladder : tuple of int, optional
+        The ladder of the check ``consistency/eigen-order`` against ``Space.exact_spectrum`` (empty:
+        the space is not in that check).
+    spectrum : callable, optional
+        ``(space, resolution, k, degenerate) ->`` the k lowest eigenvalues of A_1^1 on that grid
+        (None: :func:`low_spectrum`).
+    """
 
     #: what ``resolution`` counts, in words
     resolution: str
@@ -62,7 +82,15 @@ class Discretization:
 DISCRETIZATIONS: Registry[Discretization] = Registry("discretization")
 
 def register_discretization(name: str, discretization: Discretization) -> None:
-    """Register the discretization of the space called ``name`` (``Space.name``)."""
+    """Register the discretization of the space called ``name`` (``Space.name``).
+
+    Parameters
+    ----------
+    name : str
+        The space's name, as given to :func:`register_space`.
+    discretization : Discretization
+        Its builders and resolutions; a name already taken by another discretization is refused.
+    """
     DISCRETIZATIONS.add(name, discretization)
 
 
@@ -75,7 +103,24 @@ def discretization(space: Space) -> Discretization:
 
 def discretize(space: Space, resolution: int | None = None, degenerate: bool = False) -> WeightedGraph:
     """The grid of ``space`` at ``resolution`` (default: the checks' resolution); ``degenerate=True``
-    gives the grid of non-bracket-generating fields (module docstring for what resolution means)."""
+    gives the grid of non-bracket-generating fields (module docstring for what resolution means).
+
+    Parameters
+    ----------
+    space : Space
+        A space whose discretization is registered (every space of :func:`get_space`).
+    resolution : int, optional
+        One integer, h ~ 1/resolution: cells per side on the Euclidean box, 1/h on the Heisenberg box
+        and the nilmanifold, theta-rows on S^2, beta-rows on SO(3).  None: the checks' resolution.
+    degenerate : bool, optional
+        The grid of fields that do not bracket-generate (a negative control).
+
+    Returns
+    -------
+    WeightedGraph
+        Node volumes ``w``, node positions ``points`` and symmetric conductances ``C``; every edge is
+        an exact flow of a control field.
+    """
     d = discretization(space)
     r = d.check_resolution if resolution is None else resolution
     return (d.degenerate if degenerate else d.build)(space, r)

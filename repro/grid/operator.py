@@ -111,7 +111,24 @@ class GeneratorA:
 
 
 def assemble(graph: WeightedGraph, a=1.0, b=1.0, mean: Mean = "arithmetic") -> GeneratorA:
-    """Assemble A_a^b for a, b > 0 given as scalars, node arrays or functions of the points."""
+    """Assemble A_a^b for a, b > 0 given as scalars, node arrays or functions of the points.
+
+    Parameters
+    ----------
+    graph : WeightedGraph
+        The grid (:func:`discretize`).
+    a, b : float, numpy.ndarray or callable
+        The coefficients, > 0: a = 1/f for a target f, and b by the feedback law (:func:`pair`).
+    mean : str, optional
+        The symmetric mean b_ij of b_i and b_j on an edge: ``"arithmetic"`` (default, second-order
+        consistent for a smooth b), ``"geometric"`` or ``"harmonic"`` (``MEANS``); each keeps every
+        exact property of the module docstring.
+
+    Returns
+    -------
+    GeneratorA
+        The operator: ``matrix``, ``apply``, ``form``, ``norm`` and ``equilibrium`` (1/a normalized).
+    """
     require_choice("mean for b_ij", mean, MEANS)
     av = graph.node_array("a", a, positive=True)
     bv = graph.node_array("b", b, positive=True)

@@ -112,7 +112,26 @@ def amg_preconditioner(S: sps.csr_matrix) -> spla.LinearOperator:
 
 
 def low_spectrum(op: GeneratorA, k: int = 8, method: str = "auto", tol: float = 1e-10) -> Spectrum:
-    """The ``k`` smallest eigenpairs of A_a^b (k < number of nodes)."""
+    """The ``k`` smallest eigenpairs of A_a^b (k < number of nodes).
+
+    Parameters
+    ----------
+    op : GeneratorA
+        The operator (:func:`assemble`).
+    k : int, optional
+        The number of eigenpairs, 1 <= k < the number of nodes.
+    method : str, optional
+        ``"auto"`` (default: dense up to 1500 nodes, shift-invert Lanczos up to 120 000, LOBPCG
+        beyond), ``"dense"``, ``"shift-invert"`` or ``"lobpcg"``.
+    tol : float, optional
+        The eigen-solver's tolerance.
+
+    Returns
+    -------
+    Spectrum
+        ``values`` (ascending), ``vectors`` (orthonormal in L^2_a) and ``gap`` (lambda_1); the decay
+        rate of y_t = -A_a^b y toward the target is lambda_1 in grid time.
+    """
     require_choice("eigen method", method, ("auto", "dense", "shift-invert", "lobpcg"))
     tol = require_nonnegative_scalar("eigen tolerance tol", tol)
     k = require_count("number of eigenpairs k", k, 1)

@@ -50,7 +50,29 @@ from .sde import SDEConfig, simulate
 class ComparisonConfig:
     """SDE snapshot ``times`` (multiples of ``dt``), the SDE's ``D``, ``law`` and ``scheme``, ``n_agents``,
     the grid's ``resolution`` (``discretize``; None: the checks' resolution), ``cells`` per side of the
-    L1 histogram, and the ``seed`` of the agents' streams."""
+    L1 histogram, and the ``seed`` of the agents' streams.
+
+    Parameters
+    ----------
+    times : tuple of float
+        The SDE's snapshot times, strictly increasing multiples of ``dt`` (the grid's are D^2 t).
+    dt : float
+        The SDE's time step.
+    D : float, optional
+        The SDE's diffusion scale.
+    law : str, optional
+        The feedback law, for both solvers.
+    scheme : str, optional
+        The SDE's scheme.
+    n_agents : int, optional
+        The number N of agents.
+    resolution : int, optional
+        The grid's resolution (None: the checks' resolution).
+    cells : int, optional
+        The L1 cells per side.
+    seed : int, optional
+        The seed of the agents' streams.
+    """
 
     times: tuple[float, ...]
     dt: float
@@ -78,7 +100,26 @@ class ComparisonConfig:
 
 @dataclass(frozen=True, eq=False)
 class SolverComparison:
-    """The two solvers' L1 curves on the same cells (module docstring), at the SDE times ``times``."""
+    """The two solvers' L1 curves on the same cells (module docstring), at the SDE times ``times``.
+
+    Attributes
+    ----------
+    times : numpy.ndarray
+        The SDE's times t (``grid_times`` = D^2 t).
+    p : numpy.ndarray
+        The target's mass in each cell.
+    grid_masses, counts : numpy.ndarray
+        (times, cells): the grid solution projected onto the cells, and the agents' histogram.
+    grid_l1, particle_l1, between_l1 : numpy.ndarray
+        The L1 distances of the grid to the target, of the agents to the target, and of the agents
+        to the grid, at each time.
+    floor : float
+        The sampling floor: the mean L1 distance of N i.i.d. draws from ``p``.
+    between_floor : numpy.ndarray
+        The sampling floor of N i.i.d. draws from the projected grid solution, at each time.
+    meta : dict
+        The grid's nodes, the cells, the law, the scheme, dt and the wall times of both solvers.
+    """
 
     times: np.ndarray
     D: float
@@ -136,7 +177,29 @@ def compare_curves(times, D: float, p, grid_masses, counts, meta: dict | None = 
 def compare_solvers(space: Space, target, config: ComparisonConfig, initial=None, graph: WeightedGraph | None = None,
                     progress: bool | None = None) -> SolverComparison:
     """Run the grid solver and the SDE for ``target`` from ``initial`` (None: uniform; any target of
-    ``repro.targets``) on a 3-d box space and compare them on the same cells (module docstring)."""
+    ``repro.targets``) on a 3-d box space and compare them on the same cells (module docstring).
+
+    Parameters
+    ----------
+    space : Space
+        A 3-d box space (``get_space("heisenberg")``, ``get_space("euclidean")``).
+    target : object
+        The target y^d, any target of ``repro.targets`` the SDE takes on the box, bounded below.
+    config : ComparisonConfig
+        The times, the SDE's step, D, law and scheme, N, the grid's resolution and the L1 cells.
+    initial : object, optional
+        The initial density, a target of ``repro.targets`` (None: uniform); the grid starts from
+        its cell averages, the agents from i.i.d. draws.
+    graph : WeightedGraph, optional
+        The grid (None: ``discretize(space, config.resolution)``).
+    progress : bool, optional
+        Whether the SDE shows a progress bar.
+
+    Returns
+    -------
+    SolverComparison
+        The L1 curves of both solvers on the same cells, the sampling floors and the run's facts.
+    """
     if not (hasattr(space, "lo") and len(space.lo) == 3):
         raise ReproInputError(f"compare_solvers runs on the 3-d box spaces; {space.name} has no box of 3 coordinates")
     graph = discretize(space, config.resolution) if graph is None else graph

@@ -497,7 +497,18 @@ def l1nonin(results: ExampleResult | Sequence[ExampleResult],
 def solver_comparison(comparison) -> Figure:
     """The grid solver and the particle SDE on the same cells (``repro.particles.comparison``): the L1
     distance to y^d of the projected grid solution and of the agents' histogram against the SDE's
-    time t (the grid's time is D^2 t), the particles against the grid, and the sampling floor."""
+    time t (the grid's time is D^2 t), the particles against the grid, and the sampling floor.
+
+    Parameters
+    ----------
+    comparison : SolverComparison
+        The result of :func:`compare_solvers`.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure, drawn under the package's pinned style.
+    """
     from ..particles.comparison import SolverComparison
 
     if not isinstance(comparison, SolverComparison):

@@ -27,12 +27,33 @@ def heisenberg_box() -> HeisenbergBox:
 
 def register_space(name: str, factory: Callable[[], Space]) -> None:
     """Make a space available by name: ``get_space(name)`` returns ``factory()``, and every
-    contract test and check registered for all spaces runs on it."""
+    contract test and check registered for all spaces runs on it.
+
+    Parameters
+    ----------
+    name : str
+        The space's name (its ``Space.name``); a name already taken by another factory is refused.
+    factory : callable
+        Makes the space's default instance, ``factory() -> Space``.
+    """
     SPACES.add(name, factory)
 
 
 def get_space(name: str) -> Space:
-    """The default instance of the space called ``name``."""
+    """The default instance of the space called ``name``.
+
+    Parameters
+    ----------
+    name : str
+        A registered name: ``"euclidean"`` (the unit cube), ``"heisenberg"`` (the Brockett box
+        [0, 1]^2 x [0, 1/4]), ``"sphere"``, ``"so3"``, ``"nilmanifold"``, or one added with
+        :func:`register_space`.
+
+    Returns
+    -------
+    Space
+        The space: its fields, exact flows, reference measure, quadrature and sampling.
+    """
     return SPACES.lookup(name)()
 
 
