@@ -212,7 +212,8 @@ def test_repro_verify_passes_on_the_reference_data():
 def test_no_reference_table_was_made_from_a_modified_tree():
     """The reference tables and the mutation report alike trace to a clean commit."""
     sides = sorted(DATA.glob("*.provenance.json"))
-    assert len(sides) == len(list(DATA.glob("*.csv"))) == 10
+    tables = [p for p in DATA.iterdir() if p.suffix in (".csv", ".json") and not p.name.endswith(".provenance.json")]
+    assert len(sides) == len(tables) >= 15 and {provenance.sidecar(t) for t in tables} == set(sides)
     for side in sides:
         rec = json.loads(side.read_text())
         assert rec["dirty"] is False and not rec["revision"].endswith("-dirty"), side.name
