@@ -51,8 +51,9 @@ def placeholders(template: str) -> list[str]:
     return [f for _, f, _, _ in string.Formatter().parse(template) if f is not None]
 
 
-def render_template(template: str, values: Mapping[str, Value], evidence: Mapping[str, Any],
-                    wrap: tuple[str, str] = ("", "")) -> str:
+def render_template(
+    template: str, values: Mapping[str, Value], evidence: Mapping[str, Any], wrap: tuple[str, str] = ("", "")
+) -> str:
     """``template`` with each placeholder filled from ``evidence``; an unknown placeholder is an error.
     ``wrap`` brackets every filled value (the tests use it to tell filled numbers from literal ones)."""
     unknown = sorted(set(placeholders(template)) - set(values))
@@ -105,8 +106,17 @@ class Erratum:
 ERRATA: Registry[Erratum] = Registry("erratum")
 
 
-def erratum(id: str, *, location: str, title: str, claim: str, finding: str, status: str = "erratum",
-            values: Mapping[str, Value] | None = None, literals: Mapping[str, str] | None = None):
+def erratum(
+    id: str,
+    *,
+    location: str,
+    title: str,
+    claim: str,
+    finding: str,
+    status: str = "erratum",
+    values: Mapping[str, Value] | None = None,
+    literals: Mapping[str, str] | None = None,
+):
     """Register the evidence function below as the erratum ``id``; ``finding`` is a template filled
     from its evidence through ``values``; ``literals`` lists the numbers kept literal, with reasons."""
 
@@ -115,8 +125,9 @@ def erratum(id: str, *, location: str, title: str, claim: str, finding: str, sta
         text = text.replace("{", "{{").replace("}", "}}")
 
     def make(fn: Callable[[], dict[str, Any]]) -> Erratum:
-        return Erratum(id, location, title, " ".join(claim.split()), text, fn, status, dict(values or {}),
-                       dict(literals or {}))
+        return Erratum(
+            id, location, title, " ".join(claim.split()), text, fn, status, dict(values or {}), dict(literals or {})
+        )
 
     return ERRATA.entry(id, make)
 
