@@ -345,29 +345,35 @@ def _makespan(order: list[str], cost: dict[str, float], sizes: list[int], nproc:
 
 
 def test_the_pages_are_read_in_chunks_of_equal_expected_work():
-    """Sphinx's -j 2 cuts the sorted pages into chunks of 6, 6 and 1; alphabetically the first chunk
-    holds both costliest pages (errata, convergence).  With the page times of an idle build, the
-    balanced order ends within 3 % of the best order (all 13!/(6! 6! 1!) splits tried), and the
-    alphabetical one 15 % or more after it (18 % with the table measured once the errata evidence
-    was made cheaper; 25 % before)."""
+    """Sphinx's -j 2 cuts the sorted pages into consecutive chunks (``make_chunks``: 7, 7 and 1 for the
+    15 pages).  With the page times of an idle build, the balanced order ends within 3 % of the best
+    order (every split tried); the costliest pages filling the first chunk (the control) end 15 % or
+    more after it.  (With 13 pages the alphabetical order was 18 % after the best; with the two new
+    pages it is 1.3 %, so the control is the costliest-first order.)"""
     from itertools import combinations
 
     from repro.book.reading import TABLE, balanced
 
     cost = json.loads((BOOK / TABLE).read_text())
     docs = sorted(cost)
-    sizes = [6, 6, 1]
+    try:
+        from sphinx.util.parallel import make_chunks
+    except ImportError:  # the formula of sphinx.util.parallel.make_chunks for fewer than 20 pages
+        def make_chunks(args, nproc):
+            n = max(len(args) // nproc, 1)
+            return [args[i:i + n] for i in range(0, len(args), n)]
+    sizes = [len(c) for c in make_chunks(docs, 2)]
     order = balanced(docs, cost, sizes, 2)
     assert sorted(order) == docs
     best = min(_makespan([*a, *b, *last], cost, sizes, 2)
-               for a in combinations(docs, 6)
+               for a in combinations(docs, sizes[0])
                for rest in [[d for d in docs if d not in a]]
-               for b in combinations(rest, 6)
+               for b in combinations(rest, sizes[1])
                for last in [[d for d in rest if d not in b]])
     assert _makespan(order, cost, sizes, 2) <= 1.03 * best, (order, best)
-    assert _makespan(docs, cost, sizes, 2) >= 1.15 * best
-    assert {"errata", "convergence"} & set(order[:6]) != {"errata", "convergence"}
-    assert balanced(docs, cost, [13], 2) == docs and balanced(docs, cost, sizes, 1) == docs  # serial reading
+    costliest_first = sorted(docs, key=lambda d: -cost[d])
+    assert _makespan(costliest_first, cost, sizes, 2) >= 1.15 * best
+    assert balanced(docs, cost, [len(docs)], 2) == docs and balanced(docs, cost, sizes, 1) == docs  # serial reading
 
 
 def test_the_shipped_page_times_name_exactly_the_pages_of_the_table_of_contents():

@@ -253,7 +253,10 @@ def build_tables(mode: Mode, store: RunStore) -> tuple[dict[str, pd.DataFrame], 
                                       # the template: its numbers are filled from the evidence in the book's
                                       # errata chapter (computing every erratum's evidence here would cost a
                                       # minute, and some read the checkout's data/)
-                                      "claim": e.claim, "finding": e.template} for e in load_all().values()])
+                                      "claim": e.claim, "finding": e.template}
+                                     # by id: the registry's order follows which errata module was imported
+                                     # first (the audit's evidence imports some), so it is not fixed
+                                     for e in sorted(load_all().values(), key=lambda e: e.id)])
     tables["k_study"] = k_study(mode, store)
     used["k_study"], start = store.used[start:], len(store.used)
     tables["eps_study"] = eps_study(mode, store)
