@@ -209,3 +209,27 @@ def test_the_reference_figures_read_the_tables_only():
     rec = {"name": "peers: x", "notes": {"runs": {"repro": [{"wall": 1.0, "l1_error": 0.1, "x3_error": 0.01},
                                                             {"wall": 2.0, "l1_error": 0.05, "x3_error": 0.005}]}}}
     assert len(work_precision([rec]).axes) == 2
+
+
+def test_the_stiffness_carries_b_exactly():
+    """With b = 1 + x1 and u = x3 (X1 u = -x2, X2 u = x1): u^T K u = int (1 + x1)(x1^2 + x2^2) = 13/48 over
+    the box, exact for Q2 with the 6-point rule; b = 1 would give 1/6."""
+    K, _, bas = ref.pencil(BOX, ref.Level(4, "hex2", 2.0), b=lambda x: 1.0 + x[:, 0])
+    x3 = bas.project(lambda x: x[2])
+    assert x3 @ K @ x3 == pytest.approx(13 / 48, rel=1e-12, abs=0.0)
+
+
+def test_spectral_gap_is_the_exact_first_nonzero_eigenvalue_of_a_neumann_box_graph():
+    """LOBPCG with AMG and the constants deflated on the cell-centred Neumann Laplacian of the unit cube
+    with n cells per side: its lowest nonzero eigenvalue is 4 n^2 sin^2(pi / 2n) (three times) exactly."""
+    from repro.grid.builders import euclidean_box_graph
+    from repro.grid.operator import assemble
+    from repro.grid.spectrum import spectral_gap
+
+    n = 6
+    lam = spectral_gap(assemble(euclidean_box_graph(EUCLID_CUBE, n)), k=3, tol=1e-9)
+    exact = 4 * n**2 * math.sin(math.pi / (2 * n)) ** 2
+    assert lam == pytest.approx([exact] * 3, rel=1e-9, abs=0.0)
+
+
+EUCLID_CUBE = EuclideanBox(lo=(0.0, 0.0, 0.0), hi=(1.0, 1.0, 1.0))

@@ -29,8 +29,8 @@ edges where an X_1- or X_2-segment through the box shrinks to zero length (x1 = 
 its images), and grading toward the faces refines toward every edge.
 
 Eigenvalues come from ARPACK in shift-invert mode with the shifted matrix factored once by
-SuperLU in its symmetric mode (minimum degree on K + K^T, diagonal pivots), the factorization
-that keeps 3-d Q2 fill within this machine's memory up to N = 32.
+SuperLU in its symmetric mode (:func:`repro.grid.spectrum.symmetric_lu`: minimum degree on
+K + K^T), the factorization that keeps 3-d Q2 fill within this machine's memory up to N = 32.
 """
 
 from __future__ import annotations
@@ -43,6 +43,8 @@ from typing import Any, Callable, Sequence
 import numpy as np
 import scipy.sparse as sps
 import scipy.sparse.linalg as spla
+
+from ..grid.spectrum import symmetric_lu
 
 ELEMENTS = ("hex2", "hex1", "tet2")
 PAIRS = ("uniform", "cosine")
@@ -137,13 +139,6 @@ def _fields_at(space, x: np.ndarray) -> np.ndarray:
     pts = np.moveaxis(np.asarray(x), 0, -1).reshape(-1, 3)
     F = space.fields(pts)  # (m, n, 3)
     return np.moveaxis(F, 2, 1).reshape(F.shape[0], 3, *x.shape[1:])
-
-
-def symmetric_lu(A: sps.spmatrix):
-    """SuperLU of a symmetric positive definite matrix in its symmetric mode (minimum degree on
-    A + A^T, diagonal pivots): far less fill than the default column ordering on 3-d meshes."""
-    return spla.splu(sps.csc_matrix(A), permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
-                     options={"SymmetricMode": True})
 
 
 @dataclass

@@ -92,8 +92,16 @@ def shifted_inverse(S: sps.spmatrix, sigma: float) -> spla.LinearOperator:
     S + S^T and diagonal pivots.  On the 2401-node nilmanifold check grid it has 0.70 times the fill
     of scipy's default (COLAMD with partial pivoting), factors in 0.71 and solves in 0.56 of its time."""
     n = S.shape[0]
-    lu = spla.splu((S - sigma * sps.identity(n)).tocsc(), permc_spec="MMD_AT_PLUS_A", options={"SymmetricMode": True})
+    lu = symmetric_lu(S - sigma * sps.identity(n))
     return spla.LinearOperator((n, n), matvec=lu.solve, dtype=np.float64)
+
+
+def symmetric_lu(A: sps.spmatrix) -> Any:
+    """SuperLU of a symmetric positive definite ``A`` in its symmetric mode: minimum-degree ordering of
+    A + A^T, pivots preferred on the diagonal.  Used by the shift-invert spectra here and by the
+    finite-element reference (repro.bench.reference): on its N = 24 Q2 mesh (60 025 unknowns) 7.3e7
+    factor entries and 29 s with the eigensolve, where eigsh's own factorization took 179 s."""
+    return spla.splu(sps.csc_matrix(A), permc_spec="MMD_AT_PLUS_A", options={"SymmetricMode": True})
 
 
 def amg_preconditioner(S: sps.csr_matrix) -> spla.LinearOperator:
