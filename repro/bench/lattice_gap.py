@@ -18,7 +18,9 @@ def lattice_gaps(levels: Sequence[int] = LEVELS, pairs: Sequence[str] = ("unifor
     """lambda_1 of A_a^b on ``heisenberg_lattice(box, 1/r)`` (default x3-faces, edge mean) for each
     level and (a, b) pair of the reference, by LOBPCG with AMG and the constants deflated
     (:func:`repro.grid.spectrum.spectral_gap`); ``finest`` adds one more level for ``finest_pairs``
-    (1/64: 4.2e6 nodes, 7 GB and most of an hour per pair)."""
+    (1/64: 4.2e6 nodes, 7 GB and most of an hour per pair).  ``peak_rss_gb`` is the process's
+    running maximum (``ru_maxrss``) after the level, so it is a level's own peak only while the
+    levels grow: in the table the cosine rows, run after 1/64, all show that level's 7.2 GB."""
     from ..grid.builders import heisenberg_lattice
     from ..grid.operator import assemble
     from ..grid.spectrum import spectral_gap
