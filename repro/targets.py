@@ -101,6 +101,11 @@ class UnionTarget:
         return len(self.centers) * self.piece_volume
 
     @property
+    def support_mass(self) -> float:
+        """The target's mass in its pieces, c (1 + floor) |union| (the density there is c (1 + floor))."""
+        return self.c * (1.0 + self.floor) * self.support_volume
+
+    @property
     def disjoint(self) -> bool:
         """Whether the pieces are pairwise disjoint (they may touch)."""
         return self._center_gap >= 2.0 * self.radius

@@ -178,8 +178,7 @@ def stationary_exact(case: Case, control: bool) -> Outcome:
     run = _from_target(space, st, target, N, T, dt=dt, D=D, scheme=scheme)
     return _box_outcome(space, target, run, {"scheme": scheme, "dt": dt, "D": D,
                                              "ball_fraction": float(target.indicator(run.positions[-1]).mean()),
-                                             "ball_fraction_target": float(target.c * (1.0 + target.floor)
-                                                                           * target.support_volume)})
+                                             "ball_fraction_target": target.support_mass})
 
 
 def paper_box(case: Case):
@@ -207,7 +206,7 @@ def stationary_brockett(case: Case, control: bool) -> Outcome:
     run = _from_target(space, st, target, N, T, dt=dt, D=D, scheme=scheme)
     inside = float(target.indicator(run.positions[-1]).mean())
     return _box_outcome(space, target, run, {"scheme": scheme, "dt": dt, "D": D, "ball_fraction": inside,
-                                             "ball_fraction_target": float(target.c * (1.0 + target.floor) * target.support_volume),
+                                             "ball_fraction_target": target.support_mass,
                                              "surface_crossings_per_step": run.stats["surface_crossings"] / run.stats["agent_steps"],
                                              "clipped_steps": run.stats["clipped_steps"]})
 

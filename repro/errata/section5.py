@@ -237,7 +237,7 @@ def brockett_constants() -> dict:
     return {"smallest distance between ball centres": dist, "ball diameter": 2 * a.radius, "floor": a.floor,
             "balls inside [0,100]^3": bool(np.all(C - a.radius >= 0) and np.all(C + a.radius <= 100)),
             "c with floor": a.c, "c without floor": b.c,
-            "mass in the balls with floor, c (1 + floor) |balls|": a.c * (1.0 + a.floor) * a.support_volume}
+            "mass in the balls with floor, c (1 + floor) |balls|": a.support_mass}
 
 
 @erratum("E-neumann-sub-laplacian", location="l.341, l.414", title="n . grad y_1 = 0 for a sub-Laplacian",

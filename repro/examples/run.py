@@ -79,7 +79,7 @@ def run_brockett(cfg: ExampleConfig, seed: int, progress: bool = False) -> Examp
     idx = _snap_index(times, cfg.snapshots)
     return ExampleResult(cfg.name, seed, cfg.to_dict(), times, l1, sampling_floor(p, cfg.n_agents).mean,
                          times[idx], run.positions[idx],
-                         extra={"in_ball_fraction": inball, "target_in_ball_fraction": yd.c * yd.support_volume,
+                         extra={"in_ball_fraction": inball, "target_in_ball_fraction": yd.support_mass,
                                 "stats": dict(run.stats)}, wall=wall)
 
 

@@ -199,8 +199,9 @@ def _compile_grid(grid: GridTarget, lo, hi, bounded_below: bool, name: str, meta
 def sample(target, space, rng: np.random.Generator, n: int) -> np.ndarray:
     """n i.i.d. points from the normalized target on ``space`` (None: the uniform law).
 
-    Balls: the exact mixture (a ball with probability c |B|, uniform inside; else uniform
-    outside all balls by rejection).  Other targets: rejection from the uniform law.
+    Balls: the exact mixture (a ball with probability c (1 + floor) |B|, the mass of y^d = c (1_B +
+    floor) in the balls, uniform inside; else uniform outside all balls by rejection).  Other
+    targets: rejection from the uniform law.
     """
     from ..errors import require_count
 
@@ -211,7 +212,7 @@ def sample(target, space, rng: np.random.Generator, n: int) -> np.ndarray:
         target.require_inside(space)
     if isinstance(target, UnionTarget) and target.kind == "ball":
         C = np.asarray(target.centers, float)
-        p_in = target.c * target.support_volume
+        p_in = target.support_mass
         k = rng.binomial(n, min(p_in, 1.0))
         which = rng.integers(len(C), size=k)
         g = rng.standard_normal((k, C.shape[1]))

@@ -32,11 +32,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..errors import ReproInputError, as_float_array, require_count
+from ..errors import ReproInputError, as_float_array, require_choice, require_count
 from ..feedback import pair
 from ..grid.discretize import discretize
 from ..grid.graph import WeightedGraph
-from ..grid.operator import assemble
+from ..grid.operator import MEANS, assemble
 from ..grid.stepping import exp_step
 from ..spaces import Space
 from ..timegrid import time_grid
@@ -72,6 +72,8 @@ class ComparisonConfig:
         The L1 cells per side.
     seed : int, optional
         The seed of the agents' streams.
+    mean : str, optional
+        The grid's edge mean b_ij (``repro.grid.operator.MEANS``; None: the default of ``assemble``).
     """
 
     times: tuple[float, ...]
@@ -83,8 +85,11 @@ class ComparisonConfig:
     resolution: int | None = None
     cells: int = 8
     seed: int = 0
+    mean: str | None = None
 
     def __post_init__(self) -> None:
+        if self.mean is not None:
+            require_choice("mean for b_ij", self.mean, MEANS)
         SDEConfig(dt=self.dt, D=self.D, law=self.law, scheme=self.scheme)  # validates them
         object.__setattr__(self, "times", tuple(float(t) for t in time_grid(self.times, "snapshot times",
                                                                               strict=True)))
@@ -175,7 +180,7 @@ def compare_curves(times, D: float, p, grid_masses, counts, meta: dict | None = 
 
 
 def compare_solvers(space: Space, target, config: ComparisonConfig, initial=None, graph: WeightedGraph | None = None,
-                    progress: bool | None = None) -> SolverComparison:
+                    progress: bool | None = None, streams: Streams | None = None) -> SolverComparison:
     """Run the grid solver and the SDE for ``target`` from ``initial`` (None: uniform; any target of
     ``repro.targets``) on a 3-d box space and compare them on the same cells (module docstring).
 
@@ -194,6 +199,8 @@ def compare_solvers(space: Space, target, config: ComparisonConfig, initial=None
         The grid (None: ``discretize(space, config.resolution)``).
     progress : bool, optional
         Whether the SDE shows a progress bar.
+    streams : Streams, optional
+        The agents' random streams (None: keyed by ``config.seed``).
 
     Returns
     -------
@@ -210,7 +217,7 @@ def compare_solvers(space: Space, target, config: ComparisonConfig, initial=None
         raise ReproInputError("the grid solver needs a target bounded below (a = 1/f); its cell average is 0 on some "
                               "cell: add a floor")
     fb = pair(config.law, f)
-    op = assemble(graph, fb.a, fb.b)
+    op = assemble(graph, fb.a, fb.b) if config.mean is None else assemble(graph, fb.a, fb.b, mean=config.mean)
     times = np.asarray(config.times)
     t0 = time.perf_counter()
     y = cell_average(initial, grid)
@@ -220,13 +227,13 @@ def compare_solvers(space: Space, target, config: ComparisonConfig, initial=None
         last = t
         masses.append(project_onto_cells(y, grid, cells))
     grid_wall = time.perf_counter() - t0
-    streams = Streams(config.seed, ("compare-solvers",))
+    streams = Streams(config.seed, ("compare-solvers",)) if streams is None else streams
     x0 = sample(initial, space, streams.generator("x0"), config.n_agents)
     t0 = time.perf_counter()
     run = simulate(space, x0, times, config.sde, target, streams.child("sde"), progress=progress)
     sde_wall = time.perf_counter() - t0
     counts = np.array([cells.counts(X) for X in run.positions])
-    meta = {"space": space.name, "grid_nodes": graph.n, "cells": cells.n, "law": config.law, "scheme": config.scheme,
+    meta = {"space": space.name, "grid_nodes": graph.n, "mean": op.mean, "cells": cells.n, "law": config.law, "scheme": config.scheme,
             "dt": config.dt, "grid_seconds": grid_wall, "sde_seconds": sde_wall, "sde_stats": dict(run.stats)}
     if hasattr(target, "interpolation_error"):
         meta["interpolation_error"] = target.interpolation_error
