@@ -21,6 +21,8 @@ from typing import Callable
 
 import numpy as np
 
+from .particles.compiling import COMPILE_SECONDS
+
 
 def _box_sde() -> None:
     from .particles.rng import Streams
@@ -133,10 +135,10 @@ class Job:
 #: the kernels, with their compile seconds measured from an empty cache on the 2-core reference machine
 #: (each group in turn in one process, ``NUMBA_CACHE_DIR`` empty)
 JOBS: tuple[Job, ...] = (
-    Job("box-sde", _box_sde, 26.8),
-    Job("hybrid", _hybrid, 15.1),
-    Job("manifold-sde", _manifold_sde, 8.8),
-    Job("nilmanifold-sde", _nilmanifold_sde, 6.7),
+    Job("box-sde", _box_sde, COMPILE_SECONDS["box-sde"]),
+    Job("hybrid", _hybrid, COMPILE_SECONDS["hybrid"]),
+    Job("manifold-sde", _manifold_sde, COMPILE_SECONDS["manifold-sde"]),
+    Job("nilmanifold-sde", _nilmanifold_sde, COMPILE_SECONDS["nilmanifold-sde"]),
     Job("grid", _grid, 8.2),
     Job("estimators", _estimators, 3.3),
     Job("reactions", _reactions, 1.2),

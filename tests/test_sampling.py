@@ -16,7 +16,7 @@ import pytest
 from scipy import stats
 
 from repro.particles.coefficients import sample
-from repro.particles.ensemble import chi2_test, cell_masses, regular_cells
+from repro.particles.ensemble import cell_masses, chi2_test, regular_cells
 from repro.spaces import get_space
 from repro.targets import CosineTarget, UnionTarget
 

@@ -80,9 +80,9 @@ def grid_transient(case: Case, control: bool) -> Outcome:
           statement="For y^d = c (1_B + 1/4) (one ball at the centre of the case's box, radius 0.45 of the smallest "
                     "side) and v = D / y^d with D = c (5/4) (v = 1 in the ball, 5 outside), 20000 agents started "
                     "uniform and run by the exact crossing scheme follow the grid's solution exp(-D^2 t A_a^a) y0 "
-                    "with y^d and y0 read as their exact cell averages: at SDE times t = |Omega|^2 (0.02, 0.1, 0.3, 1) "
-                    "(1000 steps) their 4^3 histogram passes Pearson's chi^2 against the grid's cell masses (Bonferroni over the "
-                    "snapshots, level alpha).",
+                    "with y^d and y0 read as their exact cell averages: at SDE times t = |Omega|^2 (0.02, 0.1, 0.3, "
+                    "1) (1000 steps) their 4^3 histogram passes Pearson's chi^2 against the grid's cell masses "
+                    "(Bonferroni over the snapshots, level alpha).",
           quantity="Bonferroni-corrected smallest chi^2 p-value over the snapshots",
           control="the Ito reading of v (v held at its start value over the step, blind to the surface)")
 def grid_transient_exact(case: Case, control: bool) -> Outcome:

@@ -217,7 +217,7 @@ def compare_solvers(space: Space, target, config: ComparisonConfig, initial=None
         raise ReproInputError("the grid solver needs a target bounded below (a = 1/f); its cell average is 0 on some "
                               "cell: add a floor")
     fb = pair(config.law, f)
-    op = assemble(graph, fb.a, fb.b) if config.mean is None else assemble(graph, fb.a, fb.b, mean=config.mean)
+    op = assemble(graph, fb.a, fb.b, **({} if config.mean is None else {"mean": config.mean}))
     times = np.asarray(config.times)
     t0 = time.perf_counter()
     y = cell_average(initial, grid)

@@ -39,6 +39,7 @@ from ..targets import UnionTarget
 from ..timegrid import time_grid, whole_steps
 from .codes import EUCLIDEAN, HEISENBERG, STEPPERS, stepper
 from .coefficients import compile_target, f_value
+from .compiling import compile_notice
 from .ensemble import progress_bar
 from .kde import cell_list, cell_sums, normalization, search_radius
 from .reflection import REFLECTIONS, velocity
@@ -314,6 +315,7 @@ def simulate_hybrid(space: Space, yd, x0, moving0, times, config: HybridConfig, 
     counts[0] = int(moving.sum())
     rates = _rate_formula(config.r1), _rate_formula(config.r2)
     done = 0
+    compile_notice("hybrid", (_advance,), show=progress is not False)
     with progress_bar(total * N, "hybrid agent-steps", progress) as bar:
         for s, target_step in enumerate(steps):
             while done < target_step:

@@ -49,6 +49,7 @@ from ..errors import (ReproInputError, as_float_array, require_choice, require_m
 from ..spaces import CoordinateBox, Space, Sphere
 from ..targets import CosineTarget, FunctionTarget, GridTarget, UnionTarget, accepted_targets
 from ..timegrid import time_grid, whole_steps
+from .compiling import compile_notice
 from .codes import EUCLIDEAN, HEISENBERG, SO3_RIGHT_INVARIANT, SPHERE, Stepper, stepper
 from .coefficients import (KIND_BALLS, KIND_CONSTANT, compile_target, dv_df, f3, f_gradient, f_value,
                            law_code, u_factor, v_of_f, ball_index)
@@ -706,6 +707,9 @@ def simulate(space: Space, x0, times, config: SDEConfig, target=None, streams: S
     done = 0
     total = steps[-1]
     block = max(1, min(total, max(1, 20_000_000 // N))) if total else 1
+    runner, group = ((_run_box, "box-sde") if step.family == "box" else (_run_manifold, "manifold-sde")
+                     if step.run is None else (step.run, "nilmanifold-sde"))
+    compile_notice(group, (runner,), show=progress is not False)
     with progress_bar(total * N, "SDE agent-steps", progress) as bar:
         for s, target_step in enumerate(steps):
             while done < target_step:
