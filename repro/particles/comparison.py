@@ -233,8 +233,9 @@ def compare_solvers(space: Space, target, config: ComparisonConfig, initial=None
     run = simulate(space, x0, times, config.sde, target, streams.child("sde"), progress=progress)
     sde_wall = time.perf_counter() - t0
     counts = np.array([cells.counts(X) for X in run.positions])
-    meta = {"space": space.name, "grid_nodes": graph.n, "mean": op.mean, "cells": cells.n, "law": config.law, "scheme": config.scheme,
-            "dt": config.dt, "grid_seconds": grid_wall, "sde_seconds": sde_wall, "sde_stats": dict(run.stats)}
+    meta = {"space": space.name, "grid_nodes": graph.n, "mean": op.mean, "cells": cells.n, "law": config.law,
+            "scheme": config.scheme, "dt": config.dt, "grid_seconds": grid_wall, "sde_seconds": sde_wall,
+            "sde_stats": dict(run.stats)}
     if hasattr(target, "interpolation_error"):
         meta["interpolation_error"] = target.interpolation_error
     return compare_curves(times, config.D, cell_masses(cells, target), masses, counts, meta)
