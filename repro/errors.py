@@ -234,7 +234,7 @@ def same_shape_arrays(name_a: str, a, name_b: str, b) -> tuple[np.ndarray, np.nd
 #   manifold steppers; 1e5 to 1e7 node-steps/s for the splitting solver) 1e11 agent-steps is half a
 #   day to ten days of computing, while the largest runs of the package (Section V at the paper's
 #   sizes: 5e7 agent-steps, 1e4 time steps) are 2000 times below it, and the runs that show a
-#   progress bar (``repro.particles.ensemble.PROGRESS_THRESHOLD`` = 2e9) 50 times below.  1e8
+#   progress bar (``repro.progress.PROGRESS_THRESHOLD`` = 2e9) 50 times below.  1e8
 #   time steps are hours for the per-step Python loop of the grid solvers, and 1e4 times the
 #   longest horizon / dt of the package.
 

@@ -351,3 +351,27 @@ def test_uniformization_compiled_loop_equals_the_python_loop(lattice):
     finally:
         stepping.PARALLEL_MIN_NNZ = old
     np.testing.assert_array_equal(fast, slow)
+
+
+def test_exp_step_shows_progress_on_a_long_step_and_gives_the_same_result(capsys, monkeypatch):
+    """A step of the Python loop (a matrix above PARALLEL_MIN_NNZ entries) shows a bar of its products
+    when asked (or when it costs PROGRESS_WORK entry updates), and the bar changes no bit of the result."""
+    from repro.grid import stepping
+    from repro.grid.discretize import discretize
+    from repro.grid.kernels import PARALLEL_MIN_NNZ
+    from repro.spaces import get_space
+
+    g = discretize(get_space("euclidean"), 48)
+    op = assemble(g)
+    assert op.matrix.nnz >= PARALLEL_MIN_NNZ
+    y = 1.0 + g.points[:, 0]
+    y /= g.integrate(y)
+    quiet = exp_step(op, y, 0.01, progress=False)
+    assert capsys.readouterr().err == ""
+    shown = exp_step(op, y, 0.01, progress=True)
+    err = capsys.readouterr().err
+    assert "exp_step products" in err and "product" in err
+    assert np.array_equal(quiet, shown)
+    monkeypatch.setattr(stepping, "PROGRESS_WORK", 1.0)  # every step counts as long: the default shows it
+    assert np.array_equal(exp_step(op, y, 0.01), quiet)
+    assert "exp_step products" in capsys.readouterr().err

@@ -37,6 +37,7 @@ from ..errors import (
     require_steps,
     require_time_steps,
 )
+from ..progress import progress_bar
 from .kernels import PARALLEL_MIN_NNZ, CSRMatVec, SlicedRows, _poisson_series, _taylor_series
 from .operator import GeneratorA
 
@@ -44,6 +45,8 @@ from .operator import GeneratorA
 _BLOCK = 400.0
 #: largest step, in matrix-entry updates (products with P times its stored entries), that exp_step takes
 MAX_WORK = 2e10
+#: steps of at least this many entry updates (about ten seconds on one core) show a progress bar
+PROGRESS_WORK = 5e9
 
 
 @lru_cache(maxsize=2**12)
@@ -84,8 +87,12 @@ def _products(qt: float) -> float:
     return nblocks * (lam + 10.0 * sqrt(lam + 1.0) + 30.0)
 
 
-def exp_step(op: GeneratorA, y: np.ndarray, t: float, method: str = "uniformization", tol: float = 1e-16) -> np.ndarray:
-    """T(t) y = exp(-t A_a^b) y for t >= 0; a step costing more than MAX_WORK entry updates is refused."""
+def exp_step(op: GeneratorA, y: np.ndarray, t: float, method: str = "uniformization", tol: float = 1e-16,
+             progress: bool | None = None) -> np.ndarray:
+    """T(t) y = exp(-t A_a^b) y for t >= 0; a step costing more than MAX_WORK entry updates is refused.
+
+    ``progress=None`` shows a bar of the products with the matrix when the step costs at least
+    PROGRESS_WORK entry updates (about ten seconds), True always, False never."""
     require_choice("exponential method", method, ("uniformization", "expm_multiply"))
     y = as_float_array("y", y, (op.graph.n,))
     t = require_nonnegative_scalar("time t", t)
@@ -112,14 +119,19 @@ def exp_step(op: GeneratorA, y: np.ndarray, t: float, method: str = "uniformizat
             return out  # else the loop below raises where numpy's floating-point checks say
     out = y.copy()
     term, nxt = np.empty_like(y), np.empty_like(y)
-    with np.errstate(under="ignore"):  # far tails of a spreading density underflow harmlessly
+    show = work >= PROGRESS_WORK if progress is None else bool(progress)
+    with progress_bar(nblocks * (weights.size - 1), "exp_step products", show, unit="product") as bar, \
+            np.errstate(under="ignore"):  # far tails of a spreading density underflow harmlessly
         for _ in range(nblocks):
             term[:] = out
             out *= weights[0]
-            for wk in weights[1:]:
+            for k, wk in enumerate(weights[1:]):
                 matvec(term, nxt)
                 term, nxt = nxt, term
                 out += wk * term
+                if k % 64 == 63:
+                    bar.update(64)
+            bar.update((weights.size - 1) % 64)
     return out
 
 

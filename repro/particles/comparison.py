@@ -223,7 +223,7 @@ def compare_solvers(space: Space, target, config: ComparisonConfig, initial=None
     y = cell_average(initial, grid)
     masses, last = [], 0.0
     for t in times:
-        y = exp_step(op, y, config.D**2 * (t - last))
+        y = exp_step(op, y, config.D**2 * (t - last), progress=progress)
         last = t
         masses.append(project_onto_cells(y, grid, cells))
     grid_wall = time.perf_counter() - t0

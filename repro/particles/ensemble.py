@@ -13,7 +13,6 @@
 
 from __future__ import annotations
 
-from contextlib import contextmanager
 from dataclasses import dataclass
 from math import lgamma
 from typing import Any
@@ -24,23 +23,6 @@ from scipy import stats as sps_stats
 
 from ..errors import ReproInputError, as_float_array, require_count, require_nonnegative_scalar, same_shape_arrays
 from ..grid.graph import WeightedGraph
-
-#: runs with at least this many agent-steps show a progress bar unless told otherwise
-PROGRESS_THRESHOLD = 2_000_000_000
-
-
-@contextmanager
-def progress_bar(total: int, desc: str, show: bool | None = None):
-    """A tqdm bar for long runs (``show=None``: only above PROGRESS_THRESHOLD units)."""
-    from tqdm import tqdm
-
-    show = (total >= PROGRESS_THRESHOLD) if show is None else bool(show)
-    bar = tqdm(total=int(total), desc=desc, disable=not show, unit_scale=True, leave=False, mininterval=1.0)
-    try:
-        yield bar
-    finally:
-        bar.close()
-
 
 @nb.njit(cache=True)
 def _bin(points, edges1, edges2, ncol2, col_off, col_edges, node_of):
@@ -508,4 +490,4 @@ def chi2_test(counts: np.ndarray, p: np.ndarray, min_expected: float = 5.0) -> C
 
 __all__ = ["GridCells", "SphereCells", "regular_cells", "cell_masses", "cell_average", "project_onto_cells",
            "ball_box_volume", "l1_distance", "binomial_mad",
-           "sampling_floor", "Floor", "chi2_test", "Chi2", "progress_bar"]
+           "sampling_floor", "Floor", "chi2_test", "Chi2"]

@@ -33,6 +33,7 @@ import numba as nb
 import numpy as np
 
 from ..errors import ReproInputError, as_float_array, require_choice, require_positive_scalar
+from ..progress import progress_bar
 from ..semilinear.reactions import Reaction, _signed_rate
 from ..spaces import Space
 from ..targets import UnionTarget
@@ -40,7 +41,6 @@ from ..timegrid import time_grid, whole_steps
 from .codes import EUCLIDEAN, HEISENBERG, STEPPERS, stepper
 from .coefficients import compile_target, f_value
 from .compiling import compile_notice
-from .ensemble import progress_bar
 from .kde import cell_list, cell_sums, normalization, search_radius
 from .reflection import REFLECTIONS, velocity
 from .rng import Streams, chunk_bounds

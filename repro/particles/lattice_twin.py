@@ -41,8 +41,8 @@ from ..errors import (
     require_time_steps,
 )
 from ..grid.operator import GeneratorA
+from ..progress import progress_bar
 from ..timegrid import time_grid
-from .ensemble import progress_bar
 from .rng import Streams, chunk_bounds
 from .xoshiro import uniform
 

@@ -657,7 +657,7 @@ def simulate(space: Space, x0, times, config: SDEConfig, target=None, streams: S
     sends every box agent through the general steps (``step_box``, ``step_exact``) that the scalar
     fast paths specialize, with the same draws.
     """
-    from .ensemble import progress_bar
+    from ..progress import progress_bar
 
     step = stepper(space)
     boxed = step.family == "box"
