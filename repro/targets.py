@@ -574,12 +574,17 @@ class GridTarget:
         The box's corners (those of the space the target is for).
     gradients : array_like, optional
         The node values of grad f, shape (n_1, ..., n_d, d).
+    normalize : bool, optional
+        Divide by the interpolant's integral over the box (default).  False keeps the values as given:
+        a density of another measure read through the box's coordinates (the grid form of a
+        ``FunctionTarget`` on S^2, already normalized by the sphere's quadrature); ``mass`` is then 1.
     """
 
     values: Any
     lo: tuple[float, ...]
     hi: tuple[float, ...]
     gradients: Any = None
+    normalize: bool = True
     mass: float = field(init=False)
 
     def __post_init__(self) -> None:
@@ -605,8 +610,8 @@ class GridTarget:
         object.__setattr__(self, "lo", tuple(float(t) for t in lo))
         object.__setattr__(self, "hi", tuple(float(t) for t in hi))
         raw = self._pack(v, g)
-        mass = float(self._integrals(raw, _pad_boxes(np.stack([lo, hi])[None]))[0])
-        if not 0.0 < mass < np.inf:
+        mass = float(self._integrals(raw, _pad_boxes(np.stack([lo, hi])[None]))[0]) if self.normalize else 1.0
+        if not 0.0 < mass < np.inf or not (self.normalize or v.max() > 0.0):
             raise ReproInputError(f"the grid target has mass {mass:.6g} (its interpolant's integral); a density needs "
                                   "a positive finite mass: values > 0 somewhere, none overflowing")
         v, g = v / mass, (None if g is None else g / mass)
@@ -818,15 +823,26 @@ class FunctionTarget:
 
     @cached_property
     def grid(self) -> GridTarget:
-        """f sampled on ``resolution`` nodes per axis of the space's box, as a GridTarget (normalized exactly)."""
-        if not (hasattr(self.space, "lo") and hasattr(self.space, "hi")):
-            raise ReproInputError(f"a FunctionTarget's grid form needs a box space; the {self._where} has no box "
-                                  "(on it the particle kernels evaluate the built-in targets)")
-        axes = [np.linspace(a, b, n) for a, b, n in zip(self.space.lo, self.space.hi, self._res)]
+        """f sampled on ``resolution`` nodes per axis of the space's ``ambient_box``, as a GridTarget.
+
+        On a box, f at the nodes, with grad f if given, normalized exactly on the box.  On S^2 and the
+        nilmanifold, f at the point each node stands for (``space.retract``: x / |x|, the reduction
+        mod Gamma) divided by the quadrature's mass; the kernels read it at the agents' points of the
+        sphere or of the fundamental domain, and its gradient is the interpolant's."""
+        box = getattr(self.space, "ambient_box", None)
+        if box is None or len(box[0]) != 3 or len(self._res) != 3:
+            raise ReproInputError(f"a FunctionTarget's grid form needs a space of 3 ambient coordinates with a box "
+                                  f"around it (the boxes, S^2, the nilmanifold); the {self._where} has none (on it the "
+                                  f"particle kernels evaluate the built-in targets: {accepted_targets()})")
+        lo, hi = box
+        axes = [np.linspace(a, b, n) for a, b, n in zip(lo, hi, self._res)]
         nodes = np.stack([m.ravel() for m in np.meshgrid(*axes, indexing="ij")], axis=1)
-        vals = self._evaluate(nodes, "at the grid nodes") / self.mass
-        grads = None if self.grad is None else self.gradient(nodes).reshape(self._res + (self.dim,))
-        return GridTarget(vals.reshape(self._res), self.space.lo, self.space.hi, grads)
+        on_box = bool(getattr(self.space, "lebesgue_box", False))
+        vals = self._evaluate(np.asarray(self.space.retract(nodes)), "at the grid nodes") / self.mass
+        grads = None
+        if self.grad is not None and hasattr(self.space, "lo"):
+            grads = self.gradient(nodes).reshape(self._res + (self.dim,))
+        return GridTarget(vals.reshape(self._res), lo, hi, grads, normalize=on_box)
 
     @cached_property
     def interpolation_error(self) -> float:
@@ -841,7 +857,7 @@ TARGET_TYPES = {
     "UnionTarget": "balls on the boxes, caps on S^2, with a floor > 0",
     "CosineTarget": "the boxes",
     "GridTarget": "3-d boxes",
-    "FunctionTarget": "3-d boxes, through its grid",
+    "FunctionTarget": "3-d boxes, S^2 and the nilmanifold, through its grid",
     "ZonalTarget": "S^2",
     "So3DiagonalTarget": "SO(3), with a floor > 0",
 }

@@ -19,6 +19,7 @@ from repro.particles import coefficients as co
 from repro.particles.comparison import ComparisonConfig, compare_curves, compare_solvers
 from repro.particles.ensemble import (
     GridCells,
+    SphereCells,
     ball_box_volume,
     cell_average,
     cell_masses,
@@ -165,10 +166,15 @@ def test_solvers_refuse_a_target_they_cannot_use_in_one_line():
         with pytest.raises(ReproInputError) as e:
             simulate(BOX, x0, [0.01], c, target)
         assert says in _one_line(e), says
+    so3 = get_space("so3")
+    with pytest.raises(ReproInputError) as e:
+        simulate(so3, so3.sample_uniform(RNG, 4), [0.01], cfg, FunctionTarget(lambda x: 1 + x[:, 0] ** 2, so3))
+    assert "box spaces" in _one_line(e) and "So3DiagonalTarget" in str(e.value)
     sphere = get_space("sphere")
     with pytest.raises(ReproInputError) as e:
-        simulate(sphere, sphere.sample_uniform(RNG, 4), [0.01], cfg, FunctionTarget(lambda x: 1 + x[:, 2] ** 2, sphere))
-    assert "box spaces" in _one_line(e) and "ZonalTarget" in str(e.value)
+        shell = _grid_of(_bump, (3, 3, 3), (-1.1,) * 3, (1.1,) * 3)
+        simulate(sphere, sphere.sample_uniform(RNG, 4), [0.01], cfg, shell)
+    assert "FunctionTarget also on S^2" in _one_line(e)
     with pytest.raises(ReproInputError) as e:
         FunctionTarget(_bump, BOX).gradient(x0)
     assert "grad=" in _one_line(e)
@@ -283,6 +289,38 @@ def test_sde_keeps_a_grid_target_stationary():
     pvalue = {}
     for scheme in ("heun", "ito"):
         run = simulate(BOX, x0, [0.5], SDEConfig(dt=1e-3, D=4.0, scheme=scheme), own, st.child("sde"))
+        pvalue[scheme] = chi2_test(cells.counts(run.positions[-1]), p).pvalue
+    assert pvalue["heun"] >= ALPHA
+    assert pvalue["ito"] < ALPHA
+
+
+@pytest.mark.parametrize("name", ["sphere", "nilmanifold"])
+def test_sde_keeps_a_function_target_stationary_on_a_closed_manifold(name):
+    """A FunctionTarget on S^2 (f = 1 + 0.6 x3, the zonal target) and on the nilmanifold (f = 1 + 0.5
+    cos(2 pi x1), invariant under Gamma) runs on the particle kernels through its grid form (f at
+    x / |x| on a grid around the sphere; at the reduction mod Gamma of each node of [0, 1]^3): agents
+    drawn from the target stay so under the Heun scheme (chi^2 at level ALPHA against the exact cell
+    masses: 8 x 4 equal-area cells of the sphere, 4^3 cells of the fundamental domain), and the Ito
+    reading fails the same test."""
+    space = get_space(name)
+    if name == "sphere":
+        own = FunctionTarget(lambda x: 1.0 + 0.6 * x[:, 2], space)
+        exact = ZonalTarget(0.6, volume=space.volume)
+        cells = SphereCells(8, 4)
+        p, dt = cells.masses(exact, space.volume), 0.01
+        x = space.sample_uniform(RNG, 100)
+        np.testing.assert_allclose(own(x), exact(x), rtol=1e-12)  # the same density, normalized by quadrature
+    else:
+        own = FunctionTarget(lambda x: 1.0 + 0.5 * np.cos(2.0 * np.pi * x[:, 0]), space)
+        exact = own
+        cells = regular_cells((0.0, 0.0, 0.0), (1.0, 1.0, 1.0), (4, 4, 4))
+        p, dt = cell_masses(cells, own), 0.005
+    assert own.interpolation_error < 1e-3
+    st = Streams(12, ("stationary-manifold", name))
+    x0 = co.sample(exact, space, st.generator("x0"), 20_000)
+    pvalue = {}
+    for scheme in ("heun", "ito"):
+        run = simulate(space, x0, [1.0], SDEConfig(dt=dt, D=1.0 / space.volume, scheme=scheme), own, st.child("sde"))
         pvalue[scheme] = chi2_test(cells.counts(run.positions[-1]), p).pvalue
     assert pvalue["heun"] >= ALPHA
     assert pvalue["ito"] < ALPHA

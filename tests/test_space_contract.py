@@ -171,3 +171,23 @@ def test_exact_spectrum_is_the_limit_of_the_grid_spectrum(space):
         lam = low_spectrum(assemble(discretize(space, r)), k=k).values[:k]
         errs.append(float(np.max(np.abs(lam[1:] - exact[1:]) / exact[1:])))
     assert errs[1] < errs[0] and errs[1] < 0.2, errs
+
+
+def test_ambient_box_and_retract(space):
+    """Where a space names an ambient box (the grid form of a FunctionTarget reads it), the box holds the
+    space's points, ``retract`` sends every point of the box into the space and leaves the space's own
+    points where they are; ``lebesgue_box`` says the box's volume is the space's measure."""
+    rng = _rng(space.name, 11)
+    box = space.ambient_box
+    if box is None:
+        assert not space.lebesgue_box
+        return
+    lo, hi = map(np.asarray, box)
+    assert lo.size == hi.size == space.ambient_dim and np.all(lo < hi)
+    x = space.sample_uniform(rng, 2000)
+    assert np.all((x >= lo - 1e-12) & (x <= hi + 1e-12))
+    np.testing.assert_allclose(space.retract(x), x, rtol=0, atol=1e-12)
+    z = lo + (hi - lo) * rng.random((2000, lo.size))
+    assert np.all(space.contains(space.retract(z)))
+    if space.lebesgue_box:
+        assert np.prod(hi - lo) == pytest.approx(space.volume, rel=1e-12)

@@ -674,11 +674,12 @@ def simulate(space: Space, x0, times, config: SDEConfig, target=None, streams: S
             raise ReproInputError(f"the box steppers work in 3 dimensions; the box has {lo.size}")
         tgt = compile_target(target, lo, hi)
     else:
-        if isinstance(target, (GridTarget, FunctionTarget)):
-            raise ReproInputError(f"a {type(target).__name__} runs on the box spaces (its grid is over a box); on "
-                                  f"{space.name} use one of: {accepted_targets()}")
+        if isinstance(target, GridTarget) or (isinstance(target, FunctionTarget) and space.ambient_box is None):
+            raise ReproInputError(f"a {type(target).__name__} runs on the box spaces (its grid is over a box; a "
+                                  f"FunctionTarget also on S^2 and the nilmanifold); on {space.name} use one of: "
+                                  f"{accepted_targets()}")
         lo = hi = np.zeros(d)
-        tgt = compile_target(target, lo, hi)
+        tgt = compile_target(target) if isinstance(target, FunctionTarget) else compile_target(target, lo, hi)
         if config.boundary != "conormal":
             raise ReproInputError(f"{space.name} has no boundary; the boundary rule must be left at 'conormal'")
     if tgt.centers.shape[1] != d:

@@ -89,6 +89,20 @@ class Space(ABC):
         return True
 
     @property
+    def ambient_box(self) -> tuple[tuple[float, ...], tuple[float, ...]] | None:
+        """The box of ambient coordinates a grid form of a density covers (``FunctionTarget.grid``):
+        a box around the space's points in 3 coordinates, or None where there is none."""
+        return None
+
+    #: whether the space's measure is Lebesgue measure on ``ambient_box`` (a box; the nilmanifold's domain)
+    lebesgue_box = False
+
+    def retract(self, x: np.ndarray) -> np.ndarray:
+        """The point of the space that an ambient point x (n, ambient_dim) of ``ambient_box`` stands
+        for, where a grid form reads the density (the identity on a box)."""
+        return x
+
+    @property
     @abstractmethod
     def homogeneous_dimension(self) -> int:
         """Q with N(lam) ~ lam^{Q/2} (Weyl law of the sub-Laplacian): sum_k k (n_k - n_{k-1})

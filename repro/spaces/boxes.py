@@ -52,6 +52,13 @@ class CoordinateBox(Space):
     def volume(self) -> float:
         return float(np.prod(self.lengths))
 
+    lebesgue_box = True
+
+    @property
+    def ambient_box(self) -> tuple[tuple[float, ...], tuple[float, ...]]:
+        """The box itself."""
+        return tuple(self.lo), tuple(self.hi)
+
     @cached_property
     def coords(self) -> tuple[sp.Symbol, ...]:
         return sp.symbols(f"x1:{self.ambient_dim + 1}", real=True)

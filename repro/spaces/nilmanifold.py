@@ -182,6 +182,17 @@ class Nilmanifold(Space):
         """Haar (Lebesgue) measure of the fundamental domain [0, 1)^3."""
         return 1.0
 
+    lebesgue_box = True
+
+    @property
+    def ambient_box(self) -> tuple[tuple[float, ...], tuple[float, ...]]:
+        """[0, 1]^3, the closure of the fundamental domain."""
+        return (0.0,) * 3, (1.0,) * 3
+
+    def retract(self, x: np.ndarray) -> np.ndarray:
+        """x reduced modulo Gamma (the faces x_k = 1 are points of the domain's other faces)."""
+        return reduce_mod_gamma(x)
+
     has_boundary = False
 
     def _points(self, x) -> np.ndarray:

@@ -116,6 +116,17 @@ class Sphere(Space):
     def volume(self) -> float:
         return 1.0 if self.normalized else AREA
 
+    @property
+    def ambient_box(self) -> tuple[tuple[float, ...], tuple[float, ...]]:
+        """[-1.1, 1.1]^3: the unit sphere with a margin, so that a trilinear grid form is read well inside it."""
+        return (-1.1,) * 3, (1.1,) * 3
+
+    def retract(self, x: np.ndarray) -> np.ndarray:
+        """x / |x| (the radial extension of a density; the origin stands for the north pole)."""
+        x = np.asarray(x, dtype=np.float64)
+        r = np.linalg.norm(x, axis=1, keepdims=True)
+        return np.where(r > 1e-12, x / np.maximum(r, 1e-300), np.array([0.0, 0.0, 1.0]))
+
     has_boundary = False
     bracket_depth = 1
     homogeneous_dimension = 2
