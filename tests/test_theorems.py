@@ -58,8 +58,8 @@ def test_alpha_is_the_family_rate_over_the_registered_statistical_pairs():
     load_all()
     n = sum(len(c.space_names()) for c in REGISTRY.values() if c.statistical)
     assert FAMILY_ALPHA == 1e-3
-    assert n == 34
-    assert alpha() == FAMILY_ALPHA / n == pytest.approx(2.9411764705882354e-05, rel=1e-15)
+    assert n == 38  # the two grid-against-particles transient checks added 4 pairs
+    assert alpha() == FAMILY_ALPHA / n == pytest.approx(2.631578947368421e-05, rel=1e-15)
 
 
 def _code(fn, module, seen=None) -> str:
