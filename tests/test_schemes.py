@@ -160,3 +160,30 @@ def test_exact_step_matches_the_numpy_reference(space):
         np.testing.assert_allclose(got, want, rtol=1e-12, atol=1e-14)
         assert (region == 0) == inside
     assert crossings >= 10  # the sample exercises the surface
+
+
+def test_a_long_particle_step_warns_with_the_measured_threshold():
+    """simulate warns (StepBiasWarning) when v_max sqrt(2 dt) / L exceeds STEP_RATIO_WARN = 0.4, naming the
+    ratio and a dt that would not warn; that dt, and every step of the stationarity checks, runs silently."""
+    import warnings
+
+    from repro.particles.coefficients import compile_target
+    from repro.particles.rng import Streams
+    from repro.particles.sde import STEP_RATIO_WARN, SDEConfig, StepBiasWarning, simulate, warn_if_steps_are_long
+    from repro.spaces import get_space
+    from repro.targets import CosineTarget
+
+    space = get_space("euclidean")
+    target = CosineTarget(space.lo, space.hi, 0.6, (1, 1, 0))
+    x0 = space.sample_uniform(np.random.default_rng(3), 50)
+    tgt = compile_target(target, np.asarray(space.lo), np.asarray(space.hi))
+    # v_max = D / f_min = 1 / 0.4 on the unit cube: r = 2.5 sqrt(2 dt)
+    assert warn_if_steps_are_long(space, SDEConfig(dt=1e-3), 0, tgt, x0) == pytest.approx(2.5 * np.sqrt(2e-3), rel=0.02)
+    with pytest.warns(StepBiasWarning, match=r"is 1\.\d\d of the euclidean space's scale L = 1; above 0\.4") as rec:
+        simulate(space, x0, [0.125], SDEConfig(dt=0.125), target, Streams(0, ("warn",)))
+    safe = float(str(rec[0].message).rsplit("dt <= ", 1)[1])
+    assert 2.5 * np.sqrt(2 * safe) <= STEP_RATIO_WARN * 1.001
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", StepBiasWarning)
+        simulate(space, x0, [safe], SDEConfig(dt=safe), target, Streams(0, ("warn",)))
+        simulate(space, x0, [0.5], SDEConfig(dt=1e-3, D=1.0), target, Streams(0, ("warn",)))

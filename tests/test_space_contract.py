@@ -178,6 +178,7 @@ def test_ambient_box_and_retract(space):
     space's points, ``retract`` sends every point of the box into the space and leaves the space's own
     points where they are; ``lebesgue_box`` says the box's volume is the space's measure."""
     rng = _rng(space.name, 11)
+    assert 0.0 < space.step_scale < np.inf  # the length the SDE's long-step warning measures steps against
     box = space.ambient_box
     if box is None:
         assert not space.lebesgue_box

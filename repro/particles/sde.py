@@ -63,6 +63,35 @@ SCHEMES = {"heun": 0, "midpoint": 1, "drift": 2, "exact": 3, "ito": 4}
 BOUNDARIES = {**REFLECTIONS, "absorb": 3}
 
 
+#: the step ratio v_max sqrt(2 dt) / L (L: ``Space.step_scale``) above which ``simulate`` warns.
+#: Measured with the Heun scheme, 20,000 agents drawn from the smooth target of the stationarity
+#: checks and run to T: the L1 distance of their histogram to the target exceeds the sampling
+#: floor by 7-14% at r = 0.44-0.63 (Brockett box, Euclidean box) and 14-80% at r = 0.40-0.56 on S^2,
+#: and by 1-5% (the noise) at r <= 0.31 on every space (docs/architecture.md, "Compiled kernels").
+STEP_RATIO_WARN = 0.4
+
+
+class StepBiasWarning(UserWarning):
+    """The particle step is long against the space: the time-step bias is measurable."""
+
+
+def warn_if_steps_are_long(space: Space, config: "SDEConfig", law: int, tgt, X: np.ndarray) -> float:
+    """The step ratio r = v_max sqrt(2 dt) / L, with v_max = v at the smallest f among the agents and
+    2000 uniform points; warns (StepBiasWarning) when r > STEP_RATIO_WARN and returns r."""
+    probe = np.concatenate([X[:10_000], space.sample_uniform(np.random.default_rng(0), 2000)])
+    fmin = float(np.min(tgt.density(probe)))
+    vmax = v_of_f(law, config.D, fmin) if fmin > 0 else np.inf
+    r = float(vmax * np.sqrt(2.0 * config.dt) / space.step_scale)
+    if r > STEP_RATIO_WARN:
+        import warnings
+
+        warnings.warn(f"the particle step v sqrt(2 dt) = {vmax * np.sqrt(2.0 * config.dt):.3g} is {r:.2f} of the "
+                      f"{space.name} space's scale L = {space.step_scale:.3g}; above {STEP_RATIO_WARN} the time-step "
+                      f"bias is measurable: take dt <= {config.dt * (STEP_RATIO_WARN / r) ** 2:.3g}",
+                      StepBiasWarning, stacklevel=3)
+    return r
+
+
 @dataclass(frozen=True)
 class SDEConfig:
     """Step ``dt``, diffusion scale ``D``, feedback ``law``, ``scheme``, ``boundary`` rule, driven fields."""
@@ -694,6 +723,8 @@ def simulate(space: Space, x0, times, config: SDEConfig, target=None, streams: S
     times = time_grid(times, "snapshot times", strict=False)
     steps = whole_steps(times, config.dt)
     require_run_size("simulate", X.shape[0], float(steps[-1]), times.size, d)
+    if steps[-1] > 0 and scheme != SCHEMES["exact"]:  # exact crossings keep y^d invariant for every dt
+        warn_if_steps_are_long(space, config, law, tgt, X)
     streams = streams or Streams(0, ("sde",))
     X = np.ascontiguousarray(X.copy())
     N = X.shape[0]
@@ -728,6 +759,7 @@ def simulate(space: Space, x0, times, config: SDEConfig, target=None, streams: S
                    "agent_steps": int(total * N), "target": tgt.name})
 
 
-__all__ = ["SDEConfig", "SDERun", "SCHEMES", "BOUNDARIES", "simulate", "target_mass", "require_normalized_target",
+__all__ = ["SDEConfig", "SDERun", "STEP_RATIO_WARN", "StepBiasWarning", "warn_if_steps_are_long",
+           "SCHEMES", "BOUNDARIES", "simulate", "target_mass", "require_normalized_target",
            "require_run_size", "step_box", "step_exact",
            "displace", "space_code", "field_dot", "rodrigues", "rotate_point", "manifold_field_dot", "step_manifold"]

@@ -97,6 +97,12 @@ class Space(ABC):
     #: whether the space's measure is Lebesgue measure on ``ambient_box`` (a box; the nilmanifold's domain)
     lebesgue_box = False
 
+    @property
+    def step_scale(self) -> float:
+        """The length L that a particle step v sqrt(2 dt) is measured against (the SDE's step warning):
+        pi (half a great circle; SO(3)'s largest rotation angle), the largest side of a box."""
+        return float(np.pi)
+
     def retract(self, x: np.ndarray) -> np.ndarray:
         """The point of the space that an ambient point x (n, ambient_dim) of ``ambient_box`` stands
         for, where a grid form reads the density (the identity on a box)."""

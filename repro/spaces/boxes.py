@@ -55,6 +55,11 @@ class CoordinateBox(Space):
     lebesgue_box = True
 
     @property
+    def step_scale(self) -> float:
+        """The box's largest side."""
+        return float(np.max(self.lengths))
+
+    @property
     def ambient_box(self) -> tuple[tuple[float, ...], tuple[float, ...]]:
         """The box itself."""
         return tuple(self.lo), tuple(self.hi)

@@ -185,6 +185,11 @@ class Nilmanifold(Space):
     lebesgue_box = True
 
     @property
+    def step_scale(self) -> float:
+        """1, the period of x1 and x2."""
+        return 1.0
+
+    @property
     def ambient_box(self) -> tuple[tuple[float, ...], tuple[float, ...]]:
         """[0, 1]^3, the closure of the fundamental domain."""
         return (0.0,) * 3, (1.0,) * 3
