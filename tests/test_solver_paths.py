@@ -110,3 +110,24 @@ def test_hybrid_with_zero_rates_follows_simulate(space_name):
     assert table.shape[1] >= 20  # the swarm has spread over many cells
     p = stats.chi2_contingency(table, correction=False).pvalue
     assert p >= ALPHA, f"hybrid and SDE histograms differ (p = {p:.3g})"
+
+
+def test_a_stepper_with_its_own_runner_gets_a_free_kernel_integer():
+    """register_stepper allocates the next free integer to a stepper that brings its own runner and names
+    none, refuses None for the built-in families, keeps integers unique, and is idempotent on re-registration."""
+    from repro.particles import codes
+    from repro.particles.nilmanifold import STEPPER, run_nilmanifold
+
+    taken = {s.kernel for c, s in codes.STEPPERS.items() if c != "nilmanifold"}
+    assert STEPPER.kernel is not None and STEPPER.kernel not in taken
+    assert codes.register_stepper("nilmanifold", codes.Stepper(None, "group", run=run_nilmanifold)) is STEPPER
+    with pytest.raises(ValueError, match="needs its kernel constant"):
+        codes.register_stepper("a-box", codes.Stepper(None, "box"))
+    with pytest.raises(ValueError, match="is taken by"):
+        codes.register_stepper("a-clash", codes.Stepper(codes.SPHERE, "rotation"))
+    own = codes.register_stepper("test-own-runner", codes.Stepper(None, "group", run=run_nilmanifold))
+    try:
+        assert own.kernel == 1 + max(s.kernel for c, s in codes.STEPPERS.items() if c != "test-own-runner")
+        assert len({s.kernel for s in codes.STEPPERS.values()}) == len(codes.STEPPERS)
+    finally:
+        codes.STEPPERS.pop("test-own-runner", None)

@@ -17,7 +17,7 @@ module constants the kernels compare with (numba freezes them at compile time). 
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Callable
 
 from ..errors import ReproInputError
@@ -32,11 +32,19 @@ SO3_RIGHT_INVARIANT = 3  # A -> R A: X_i(A) = B_i A, the paper's displayed formu
 SO3_LEFT_INVARIANT = 4  # A -> A R: X_i(A) = A B_i
 
 
+#: the families whose compiled kernels compare the stepper's integer (the others bring their own ``run``)
+BUILT_IN_FAMILIES = ("box", "rotation")
+
+
 @dataclass(frozen=True)
 class Stepper:
-    """The compiled stepper of one space code (module docstring)."""
+    """The compiled stepper of one space code (module docstring).
 
-    kernel: int
+    ``kernel`` is the integer the box and rotation kernels compare with (one of the constants above);
+    a stepper with its own ``run`` may leave it None, and ``register_stepper`` gives it the next free
+    integer."""
+
+    kernel: int | None
     family: str
     kde: str | None = None
     run: Callable | None = None
@@ -45,12 +53,23 @@ class Stepper:
 STEPPERS: Registry[Stepper] = Registry("particle stepper")
 
 
-def register_stepper(code: str, stepper: Stepper) -> None:
-    """Register the stepper of the space code ``code``; kernel integers must be unique."""
+def register_stepper(code: str, stepper: Stepper) -> Stepper:
+    """Register the stepper of the space code ``code`` and return it; kernel integers are unique, and a
+    stepper with its own runner and ``kernel=None`` gets the next free one."""
+    if stepper.kernel is None:
+        if stepper.family in BUILT_IN_FAMILIES or stepper.run is None:
+            raise ValueError(f"stepper {code!r}: the {stepper.family!r} family needs its kernel constant (a stepper "
+                             "without one brings its own compiled run)")
+        known = STEPPERS[code] if code in STEPPERS else None
+        if known is not None and replace(known, kernel=None) == stepper:
+            return known  # registered again (a module reloaded): the same stepper
+        stepper = replace(stepper, kernel=1 + max((s.kernel for s in STEPPERS.values() if s.kernel is not None),
+                                                  default=SO3_LEFT_INVARIANT))
     clash = [c for c, s in STEPPERS.items() if s.kernel == stepper.kernel and c != code]
     if clash:
         raise ValueError(f"stepper {code!r}: kernel constant {stepper.kernel} is taken by {clash[0]!r}")
     STEPPERS.add(code, stepper, same=lambda a, b: a == b)
+    return stepper
 
 
 def stepper(space: Space) -> Stepper:
@@ -70,5 +89,5 @@ register_stepper("sphere", Stepper(SPHERE, "rotation", kde="sphere"))
 register_stepper("so3-right-invariant", Stepper(SO3_RIGHT_INVARIANT, "rotation"))
 register_stepper("so3-left-invariant", Stepper(SO3_LEFT_INVARIANT, "rotation"))
 
-__all__ = ["Stepper", "STEPPERS", "register_stepper", "stepper", "EUCLIDEAN", "HEISENBERG", "SPHERE",
-           "SO3_RIGHT_INVARIANT", "SO3_LEFT_INVARIANT"]
+__all__ = ["Stepper", "STEPPERS", "BUILT_IN_FAMILIES", "register_stepper", "stepper", "EUCLIDEAN", "HEISENBERG",
+           "SPHERE", "SO3_RIGHT_INVARIANT", "SO3_LEFT_INVARIANT"]

@@ -22,9 +22,6 @@ from .coefficients import dv_df, f_gradient, f_value, u_factor, v_of_f
 from .sde import field_dot
 from .xoshiro import normal
 
-#: the kernel constant of this stepper (``repro.particles.codes``)
-NILMANIFOLD = 5
-
 
 @nb.njit(cache=True, inline="always")
 def translate(x, c0, c1, out):
@@ -99,6 +96,7 @@ def run_nilmanifold(scheme, law, D, dt, nsteps, X, kind, params, ctr, lut, rng_s
                     X[a, k] = xp[k]
 
 
-register_stepper("nilmanifold", Stepper(NILMANIFOLD, "group", run=run_nilmanifold))
+#: the stepper, its kernel integer allocated by ``register_stepper`` (its own runner compares none)
+STEPPER = register_stepper("nilmanifold", Stepper(None, "group", run=run_nilmanifold))
 
-__all__ = ["NILMANIFOLD", "translate", "step_nilmanifold", "run_nilmanifold"]
+__all__ = ["STEPPER", "translate", "step_nilmanifold", "run_nilmanifold"]
