@@ -167,8 +167,11 @@ def share(index: int, count: int, names: tuple[str, ...] | None = None) -> list[
 def compile_share(index: int = 0, count: int = 1, names: tuple[str, ...] | None = None) -> dict[str, float | str]:
     """Compile (or load from the cache) the kernels of share ``index`` of ``count`` (of all groups, or
     of those ``names``); the seconds of each job, or the error it raised."""
+    import warnings
+
     out: dict[str, float | str] = {}
-    with np.errstate(all="ignore"):
+    with np.errstate(all="ignore"), warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # the jobs' tiny calls take steps no run would (a long-step warning)
         for job in share(index, count, names):
             t0 = time.perf_counter()
             try:
