@@ -23,7 +23,12 @@ The members, by group (abstract unless a default is given):
   M for the weak-form checks);
 * spectrum: ``exact_spectrum(k)``, the k smallest eigenvalues of A_1^1 = -sum_i X_i^2 (zero flux
   on a boundary), or None if not known (default);
-* hypotheses: ``hypotheses()``, the status of the paper's assumptions (asmp1, asmp2, chow).
+* hypotheses: ``hypotheses()``, the status of the paper's assumptions (asmp1, asmp2, chow);
+* your own densities and the particle steps: ``ambient_box`` (a box of ambient coordinates around
+  the space's points, where a ``FunctionTarget``'s grid form lives; default None), ``retract(x)``
+  (the point of M an ambient point stands for; default the identity), ``lebesgue_box`` (whether mu
+  is Lebesgue measure on that box; default False) and ``step_scale`` (the length L of the SDE's
+  long-step warning; default pi).
 
 ``tests/test_space_contract.py`` checks every member on every registered space.
 """
