@@ -27,6 +27,7 @@ from repro.semilinear.model import ClosedLoop
 from repro.semilinear.reactions import PaperLinear
 from repro.semilinear.solver import solve
 from repro.spaces import get_space
+from theorems.particles_lattice_twin import closed_loop_problem
 
 #: per-test level of the chi^2 tests of the lattice twin (each test makes at most four)
 CHI2_LEVEL = 1e-6
@@ -101,14 +102,8 @@ def test_the_linear_twin_has_the_grid_law_at_every_record_time():
 
 
 def _strang_problem():
-    g, u = _unit_box_graph(4)
-    yd = ((u[:, 0] - 0.7) ** 2 + (u[:, 1] - 0.5) ** 2 < 0.1).astype(float) + 0.2
-    yd /= g.integrate(yd)
-    k = 200.0 / float(yd.max())
-    model = ClosedLoop(g, yd, PaperLinear("left", k=k), PaperLinear("right", k=k))
-    y1 = (u[:, 0] < 0.5).astype(float)
-    y1 /= g.integrate(y1)
-    return model, y1, np.zeros(g.n)
+    """The lattice-twin check's closed-loop problem (``closed_loop_problem``) on a 4^3 box graph."""
+    return closed_loop_problem(*_unit_box_graph(4))
 
 
 def test_the_strang_twin_has_the_law_of_the_strang_grid_solution():

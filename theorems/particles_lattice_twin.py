@@ -47,16 +47,22 @@ def _linear_problem(case: Case):
     return op, y0, t, g.w * exp_step(op, y0, t)
 
 
-def _semilinear_problem(case: Case):
-    g = case.graph
-    u = _unit(g.points)
+def closed_loop_problem(g, u: np.ndarray):
+    """The twin's semilinear problem on grid ``g`` with unit-box coordinates ``u`` of its nodes: a disk
+    target over the floor 0.2, the paper's linear reactions with k = 200 / max y^d, all agents moving
+    from the half x1 < 1/2.  Returns (model, y1, y2)."""
     yd = ((u[:, 0] - 0.7) ** 2 + (u[:, 1] - 0.5) ** 2 < 0.1).astype(float) + 0.2
     yd /= g.integrate(yd)
     k = 200.0 / float(yd.max())
     model = ClosedLoop(g, yd, PaperLinear("left", k=k), PaperLinear("right", k=k))
     y1 = (u[:, 0] < 0.5).astype(float)
     y1 /= g.integrate(y1)
-    y2 = np.zeros(g.n)
+    return model, y1, np.zeros(g.n)
+
+
+def _semilinear_problem(case: Case):
+    g = case.graph
+    model, y1, y2 = closed_loop_problem(g, _unit(g.points))
     rate = model.operator.rate
     t, dt = 20.0 / rate, 2.0 / rate
     traj = solve(model, y1, y2, [t], dt, scheme="lie")
