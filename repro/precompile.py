@@ -169,9 +169,11 @@ def compile_share(index: int = 0, count: int = 1, names: tuple[str, ...] | None 
     of those ``names``); the seconds of each job, or the error it raised."""
     import warnings
 
+    from .particles.sde import StepBiasWarning
+
     out: dict[str, float | str] = {}
     with np.errstate(all="ignore"), warnings.catch_warnings():
-        warnings.simplefilter("ignore")  # the jobs' tiny calls take steps no run would (a long-step warning)
+        warnings.simplefilter("ignore", StepBiasWarning)  # the jobs' tiny calls take steps no run would
         for job in share(index, count, names):
             t0 = time.perf_counter()
             try:

@@ -830,8 +830,8 @@ class FunctionTarget:
         mod Gamma) divided by the quadrature's mass; the kernels read it at the agents' points of the
         sphere or of the fundamental domain, and its gradient is the interpolant's."""
         box = getattr(self.space, "ambient_box", None)
-        if box is None or len(box[0]) != 3 or len(self._res) != 3:
-            raise ReproInputError(f"a FunctionTarget's grid form needs a space of 3 ambient coordinates with a box "
+        if box is None or len(box[0]) != len(self._res):
+            raise ReproInputError(f"a FunctionTarget's grid form needs a space with a box of its ambient coordinates "
                                   f"around it (the boxes, S^2, the nilmanifold); the {self._where} has none (on it the "
                                   f"particle kernels evaluate the built-in targets: {accepted_targets()})")
         lo, hi = box

@@ -15,6 +15,7 @@ import pytest
 
 from repro.errors import ReproInputError
 from repro.grid.discretize import discretize
+from repro.grid.operator import assemble
 from repro.particles import coefficients as co
 from repro.particles.comparison import ComparisonConfig, compare_curves, compare_solvers
 from repro.particles.ensemble import (
@@ -447,3 +448,27 @@ def test_solver_comparison_figure_reads_results_only(monkeypatch):
     with pytest.raises(ReproInputError) as e:
         solver_comparison({"grid_l1": [1.0]})
     assert "SolverComparison" in _one_line(e)
+
+
+def test_compare_solvers_assembles_the_grid_with_the_edge_mean_it_is_given():
+    """ComparisonConfig(mean=...) reaches the grid: on a ball target (b jumps by 5) the harmonic and the
+    arithmetic grids give other cell masses, each that of exp_step with assemble(..., mean=...) itself."""
+    from repro.grid.operator import DEFAULT_MEAN, MEANS
+    from repro.grid.stepping import exp_step
+    from theorems.particles_sdehol import ball_target
+
+    target = ball_target(BOX)
+    g = discretize(BOX, 8)
+    grid, cells = GridCells(g, BOX.lo, BOX.hi), regular_cells(BOX.lo, BOX.hi, (4, 4, 4))
+    f = cell_average(target, grid)
+    masses = {}
+    for mean in MEANS:
+        cfg = ComparisonConfig(times=(0.01,), dt=0.01, D=1.0, scheme="exact", n_agents=10, cells=4, resolution=8,
+                               mean=mean)
+        r = compare_solvers(BOX, target, cfg, graph=g)
+        assert r.meta["mean"] == mean
+        y = exp_step(assemble(g, 1.0 / f, 1.0 / f, mean=mean), cell_average(None, grid), 0.01)
+        np.testing.assert_allclose(r.grid_masses[0], project_onto_cells(y, grid, cells), rtol=1e-13, atol=1e-15)
+        masses[mean] = r.grid_masses[0]
+    assert np.abs(masses["harmonic"] - masses["arithmetic"]).sum() > 1e-4
+    assert ComparisonConfig(times=(0.01,), dt=0.01).mean == DEFAULT_MEAN

@@ -58,14 +58,17 @@ def transient_outcome(case: Case, target, initial, D: float, scheme: str, key: s
         "grid_nodes": r.meta["grid_nodes"], "mean": r.meta["mean"]})
 
 
-@register(LABEL, "particles-grid-transient", title=TITLE, hypotheses=H, assumptions=("asmp1",),
-          spaces=("euclidean", "heisenberg"), sense=">=", statistical=True,
+#: what the two checks share: the spaces, the statistical family, the figure and the control
+TRANSIENT_CHECK = dict(title=TITLE, assumptions=("asmp1",), spaces=("euclidean", "heisenberg"), sense=">=",
+                       statistical=True, quantity="Bonferroni-corrected smallest chi^2 p-value over the snapshots")
+
+
+@register(LABEL, "particles-grid-transient", hypotheses=H, **TRANSIENT_CHECK,
           statement="For the smooth target f = (1 + 0.6 cos(pi x1/L1) cos(pi x2/L2)) / |Omega| and v = D / f (D = "
                     "1/|Omega|), 20000 agents started from the one-ball law (radius 0.45 of the smallest side, floor "
                     "1/4) and run by the Heun scheme follow the grid's solution exp(-D^2 t A_a^a) y0 from the same "
                     "law: at SDE times t = |Omega|^2 (0.02, 0.1, 0.3, 1) (1000 steps) their 4^3 histogram passes "
                     "Pearson's chi^2 against the grid's cell masses (Bonferroni over the snapshots, level alpha).",
-          quantity="Bonferroni-corrected smallest chi^2 p-value over the snapshots",
           control="the Ito reading of v (v held at its start value): its law leaves the grid's curve")
 def grid_transient(case: Case, control: bool) -> Outcome:
     space = case.space
@@ -74,16 +77,14 @@ def grid_transient(case: Case, control: bool) -> Outcome:
     return transient_outcome(case, target, ball_target(space), D, "ito" if control else "heun", "grid-transient")
 
 
-@register(LABEL, "particles-grid-transient-exact", title=TITLE,
-          hypotheses=H[1:] + ("target discontinuous at the ball surface",), assumptions=("asmp1",),
-          spaces=("euclidean", "heisenberg"), sense=">=", statistical=True,
+@register(LABEL, "particles-grid-transient-exact", hypotheses=H[1:] + ("target discontinuous at the ball surface",),
+          **TRANSIENT_CHECK,
           statement="For y^d = c (1_B + 1/4) (one ball at the centre of the case's box, radius 0.45 of the smallest "
                     "side) and v = D / y^d with D = c (5/4) (v = 1 in the ball, 5 outside), 20000 agents started "
                     "uniform and run by the exact crossing scheme follow the grid's solution exp(-D^2 t A_a^a) y0 "
                     "with y^d and y0 read as their exact cell averages: at SDE times t = |Omega|^2 (0.02, 0.1, 0.3, "
                     "1) (1000 steps) their 4^3 histogram passes Pearson's chi^2 against the grid's cell masses "
                     "(Bonferroni over the snapshots, level alpha).",
-          quantity="Bonferroni-corrected smallest chi^2 p-value over the snapshots",
           control="the Ito reading of v (v held at its start value over the step, blind to the surface)")
 def grid_transient_exact(case: Case, control: bool) -> Outcome:
     target = ball_target(case.space)

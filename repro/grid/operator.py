@@ -29,6 +29,8 @@ from .graph import WeightedGraph
 from .norms import inner_a, l2a
 
 Mean = Literal["arithmetic", "geometric", "harmonic"]
+#: the edge mean of ``assemble`` and ``GeneratorA`` when none is given (docs/architecture.md, "The edge mean, measured")
+DEFAULT_MEAN: Mean = "arithmetic"
 
 MEANS: dict[str, Callable[[np.ndarray, np.ndarray], np.ndarray]] = {
     "arithmetic": lambda x, y: 0.5 * (x + y),
@@ -44,7 +46,7 @@ class GeneratorA:
     graph: WeightedGraph
     a: np.ndarray
     b: np.ndarray
-    mean: str = "arithmetic"
+    mean: str = DEFAULT_MEAN
     weights: sps.csr_matrix | None = None
 
     @cached_property
@@ -110,7 +112,7 @@ class GeneratorA:
         return self.L, self.graph.w / self.a
 
 
-def assemble(graph: WeightedGraph, a=1.0, b=1.0, mean: Mean = "arithmetic") -> GeneratorA:
+def assemble(graph: WeightedGraph, a=1.0, b=1.0, mean: Mean = DEFAULT_MEAN) -> GeneratorA:
     """Assemble A_a^b for a, b > 0 given as scalars, node arrays or functions of the points.
 
     Parameters

@@ -36,7 +36,7 @@ from ..errors import ReproInputError, as_float_array, require_choice, require_co
 from ..feedback import pair
 from ..grid.discretize import discretize
 from ..grid.graph import WeightedGraph
-from ..grid.operator import MEANS, assemble
+from ..grid.operator import DEFAULT_MEAN, MEANS, assemble
 from ..grid.stepping import exp_step
 from ..spaces import Space
 from ..timegrid import time_grid
@@ -73,7 +73,7 @@ class ComparisonConfig:
     seed : int, optional
         The seed of the agents' streams.
     mean : str, optional
-        The grid's edge mean b_ij (``repro.grid.operator.MEANS``; None: the default of ``assemble``).
+        The grid's edge mean b_ij (``repro.grid.operator.MEANS``; default ``DEFAULT_MEAN``).
     """
 
     times: tuple[float, ...]
@@ -85,11 +85,10 @@ class ComparisonConfig:
     resolution: int | None = None
     cells: int = 8
     seed: int = 0
-    mean: str | None = None
+    mean: str = DEFAULT_MEAN
 
     def __post_init__(self) -> None:
-        if self.mean is not None:
-            require_choice("mean for b_ij", self.mean, MEANS)
+        require_choice("mean for b_ij", self.mean, MEANS)
         SDEConfig(dt=self.dt, D=self.D, law=self.law, scheme=self.scheme)  # validates them
         object.__setattr__(self, "times", tuple(float(t) for t in time_grid(self.times, "snapshot times",
                                                                               strict=True)))
@@ -217,7 +216,7 @@ def compare_solvers(space: Space, target, config: ComparisonConfig, initial=None
         raise ReproInputError("the grid solver needs a target bounded below (a = 1/f); its cell average is 0 on some "
                               "cell: add a floor")
     fb = pair(config.law, f)
-    op = assemble(graph, fb.a, fb.b, **({} if config.mean is None else {"mean": config.mean}))
+    op = assemble(graph, fb.a, fb.b, mean=config.mean)
     times = np.asarray(config.times)
     t0 = time.perf_counter()
     y = cell_average(initial, grid)

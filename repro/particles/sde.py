@@ -66,8 +66,8 @@ BOUNDARIES = {**REFLECTIONS, "absorb": 3}
 #: the step ratio v_max sqrt(2 dt) / L (L: ``Space.step_scale``) above which ``simulate`` warns.
 #: Measured with the Heun scheme, 20,000 agents drawn from the smooth target of the stationarity
 #: checks and run to T: the L1 distance of their histogram to the target exceeds the sampling
-#: floor by 7-14% at r = 0.44-0.63 (Brockett box, Euclidean box) and 14-80% at r = 0.40-0.56 on S^2,
-#: and by 1-5% (the noise) at r <= 0.31 on every space (docs/architecture.md, "Compiled kernels").
+#: floor by 7-14% at r = 0.44-0.63 on the Brockett and Euclidean boxes (by -3 to 5%, the noise, at
+#: r <= 0.31), and on S^2 (8 x 4 cells, whose noise is 7-19% at r <= 0.40) by 80% at r = 0.56.
 STEP_RATIO_WARN = 0.4
 
 
